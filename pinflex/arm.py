@@ -1,0 +1,516 @@
+r"""A planar serial arm with a flexible last link: Pinocchio for the rigid chain, the beam for the rest.
+
+Generalised coordinates q = [theta_1..theta_N, phi_1..phi_M] (relative joint angles, then modal
+coordinates), state x = [theta, phi, dtheta, dphi] (MODEL.md section 2). The equations of motion
+
+.. math::  B(q)\,\ddot q + h(q, \dot q) = [\tau; 0]
+
+are assembled from two parts:
+
+- the rigid arm of the URDF (links, hubs, payload at the undeformed tip) through Pinocchio:
+  CRBA, RNEA, frame velocities and accelerations, and their analytic derivatives;
+- the deformation of link N (:mod:`pinflex.beam`), which needs only frame N's velocity and
+  acceleration. It enters the joint rows as an external wrench on joint N, handed to Pinocchio's
+  RNEA, and supplies the modal rows itself.
+
+Under joint-acceleration control u = ddtheta (the paper's Eq. 17-19) the modal accelerations and
+the joint torques are explicit: ddphi = R1(x, u), tau = R2(x, u). :meth:`FlexibleArm.acceleration_control`
+evaluates them, :meth:`FlexibleArm.acceleration_control_derivatives` adds their analytic
+Jacobians, and :meth:`FlexibleArm.acceleration_control_batch` runs over many states at once.
+
+Like Pinocchio's Model/Data, a :class:`FlexibleArm` holds constants only; per-evaluation buffers
+live in an :class:`ArmData` (``arm.create_data()``). Every method takes an optional ``data``; without
+one it uses the arm's own, so the arm is not thread-safe unless each thread brings its data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from lxml import etree
+
+from .beam import AX, AY, EulerBernoulliBeam
+from .description import FlexibleLinkDescription, parse_urdf_file, read_flexible_link
+from .errors import InputError, ModelError
+
+__all__ = [
+    "MODELS_DIR",
+    "AccelerationControlDerivatives",
+    "ArmData",
+    "FlexibleArm",
+    "bundled_model",
+    "load_paper_arm",
+]
+
+# Rows of a 6D Pinocchio motion or force (linear xyz, angular xyz) that live in the plane, and
+# the same rows of a velocity and an acceleration stacked into 12.
+_PLANAR = [0, 1, 5]
+_PLANAR_MOTION = np.array([0, 1, 5, 6, 7, 11])
+_REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
+_PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
+
+
+def _models_dir() -> Path:
+    here = Path(__file__).resolve().parent
+    # An installed wheel carries the models inside the package; a source checkout beside it.
+    for candidate in (here / "models", here.parent / "models"):
+        if (candidate / "paper_arm.urdf").is_file():
+            return candidate
+    return here.parent / "models"
+
+
+MODELS_DIR = _models_dir()
+
+
+class ArmData:
+    """Per-evaluation buffers of a :class:`FlexibleArm` (Pinocchio's Data and the external forces)."""
+
+    def __init__(self, arm: FlexibleArm) -> None:
+        self.pin = arm.model.createData()
+        self.fext = pin.StdVec_Force()
+        for _ in range(arm.model.njoints):
+            self.fext.append(pin.Force.Zero())
+
+
+@dataclass(frozen=True)
+class AccelerationControlDerivatives:
+    """R1, R2 and their first derivatives at one state (shapes for N joints, M modes, n = N + M).
+
+    ddphi (M,), tau (N,); ddphi_dx (M, 2n), ddphi_du (M, N); tau_dx (N, 2n), tau_du (N, N).
+    Both are affine in u, so ddphi_du and tau_du do not depend on u.
+    """
+
+    ddphi: np.ndarray
+    tau: np.ndarray
+    ddphi_dx: np.ndarray
+    ddphi_du: np.ndarray
+    tau_dx: np.ndarray
+    tau_du: np.ndarray
+
+
+class FlexibleArm:
+    """A planar chain of revolute joints about parallel axes whose last link is a flexible beam.
+
+    Build one with :meth:`from_urdf` or :func:`load_paper_arm`. Attributes:
+
+    model : pinocchio.Model      the rigid arm (payload at the undeformed tip)
+    beam : EulerBernoulliBeam    the flexible link's modes and shape integrals
+    n_joints (N), n_modes (M), nq = N + M, nx = 2 nq
+    gravity : (3,) m/s^2         in the base frame
+    joint_names : list[str]
+    effort_limit, velocity_limit : (N,) from the URDF's <limit> (inf where absent)
+    """
+
+    def __init__(self, model: pin.Model, beam: EulerBernoulliBeam, flexible_link: str,
+                 source: str = "<model>") -> None:
+        self.model = model
+        self.beam = beam
+        self.source = source
+        self.flexible_link = flexible_link
+        self.n_joints = model.nv
+        self.n_modes = beam.n_modes
+        self.nq = self.n_joints + self.n_modes
+        self.nx = 2 * self.nq
+        self.joint_names = list(model.names)[1:]
+        self.gravity = np.array(model.gravity.linear)
+        # Every axis is parallel to base z, so frame N only turns about z and a gravity along z
+        # has no in-plane component in any pose.
+        self._in_plane_gravity = bool(np.any(self.gravity[:2] != 0.0))
+        self._frame_coupling = beam.frame_coupling
+        self._lower = np.tril_indices(model.nv, -1)
+        self._zero_q = np.zeros(beam.n_modes + model.nv)
+        self.flexible_frame = model.getFrameId(flexible_link, pin.BODY)
+        self.flexible_joint = model.frames[self.flexible_frame].parentJoint
+        self.tip_frame = model.addFrame(pin.Frame(
+            "pinflex_tip", self.flexible_joint, self.flexible_frame,
+            pin.SE3(np.eye(3), np.array([beam.length, 0.0, 0.0])), pin.FrameType.OP_FRAME))
+        self.effort_limit = np.where(model.effortLimit > 0, model.effortLimit, np.inf)
+        self.velocity_limit = np.where(model.velocityLimit > 0, model.velocityLimit, np.inf)
+        self._data = self.create_data()
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_urdf(cls, path: str | Path, n_modes: int | None = None,
+                  damping_ratio: float | None = None,
+                  gravity: tuple[float, float, float] | None = None) -> FlexibleArm:
+        """Load an arm from a URDF carrying a ``<pinflex>`` element (see :mod:`pinflex.description`).
+
+        ``n_modes``, ``damping_ratio`` and ``gravity`` override the file's values. Anything that
+        is not a planar chain of revolute joints ending in the flexible link is a ModelError.
+        """
+        path = Path(path)
+        tree = parse_urdf_file(path)
+        root = tree.getroot()
+        description = read_flexible_link(root, source=str(path))
+        beam = description.beam(n_modes=n_modes, damping_ratio=damping_ratio)
+        _continuous_as_revolute(root)
+        try:
+            model = pin.buildModelFromXML(etree.tostring(root, encoding="unicode"))
+        except Exception as exc:  # Pinocchio's parser raises plain RuntimeError/ValueError
+            raise ModelError(f"Pinocchio cannot build a model from {path}: {exc}") from None
+        g = np.asarray(description.gravity if gravity is None else gravity, dtype=float)
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise ModelError(f"gravity must be 3 finite numbers, got {gravity!r}")
+        model.gravity = pin.Motion(g, np.zeros(3))
+        _check_planar_chain(model, description, str(path))
+        return cls(model, beam, description.link, source=str(path))
+
+    def create_data(self) -> ArmData:
+        """Fresh buffers for evaluations (one per thread)."""
+        return ArmData(self)
+
+    def natural_frequencies(self) -> np.ndarray:
+        """omega_j (rad/s, ascending) of the flexible link, clamped at its hub, payload at the tip."""
+        return self.beam.natural_frequencies.copy()
+
+    # ------------------------------------------------------------------ kinematics
+    def rigid_tip(self, theta: np.ndarray, data: ArmData | None = None) -> np.ndarray:
+        """sigma(theta): the undeformed link N's end in the base XY plane, (2,) m."""
+        theta = self._vector(theta, self.n_joints, "theta")
+        d = (data or self._data).pin
+        pin.forwardKinematics(self.model, d, theta)
+        return pin.updateFramePlacement(self.model, d, self.tip_frame).translation[:2].copy()
+
+    def elastic_tip(self, q: np.ndarray, data: ArmData | None = None) -> np.ndarray:
+        """p_N + R_N (L_N, delta): the deformed tip in the base XY plane, (2,) m."""
+        q = self._vector(q, self.nq, "q")
+        d = (data or self._data).pin
+        pin.forwardKinematics(self.model, d, q[: self.n_joints])
+        tip = pin.updateFramePlacement(self.model, d, self.tip_frame)
+        return (tip.translation + tip.rotation[:, 1] * np.sum(q[self.n_joints:]))[:2].copy()
+
+    def tip_deflection(self, q: np.ndarray) -> float:
+        """delta = w(L_N) = sum_j phi_j (m), since psi_j(L_N) = 1."""
+        q = self._vector(q, self.nq, "q")
+        return float(np.sum(q[self.n_joints:]))
+
+    def tip_jacobian(self, theta: np.ndarray, data: ArmData | None = None) -> np.ndarray:
+        """zeta = d sigma / d theta, (2, N)."""
+        theta = self._vector(theta, self.n_joints, "theta")
+        d = (data or self._data).pin
+        jacobian = pin.computeFrameJacobian(self.model, d, theta, self.tip_frame,
+                                            pin.LOCAL_WORLD_ALIGNED)
+        return jacobian[:2].copy()
+
+    # ------------------------------------------------------------------ dynamics
+    def mass_matrix(self, q: np.ndarray, data: ArmData | None = None) -> np.ndarray:
+        """B(q), (n, n), symmetric positive definite, kg and kg m^2.
+
+        B_tt = CRBA(theta) + J^T G(phi) J,  B_tp = J^T C,  B_pp = Mphi,
+        with J the (3, N) planar LOCAL Jacobian of frame N and G, C from
+        :meth:`EulerBernoulliBeam.frame_inertia`.
+        """
+        q = self._vector(q, self.nq, "q")
+        d = (data or self._data).pin
+        nj = self.n_joints
+        theta, phi = q[:nj], q[nj:]
+        mass = np.empty((self.nq, self.nq))
+        rigid = mass[:nj, :nj]
+        rigid[:] = pin.crba(self.model, d, theta)
+        rigid[self._lower] = rigid.T[self._lower]      # Pinocchio fills the upper triangle only
+        jacobian = pin.computeFrameJacobian(self.model, d, theta, self.flexible_frame,
+                                            pin.LOCAL)[_PLANAR]
+        deformation = jacobian.T @ self.beam.frame_inertia(phi) @ jacobian
+        rigid += 0.5 * (deformation + deformation.T)  # symmetric to the last bit
+        mass[:nj, nj:] = jacobian.T @ self._frame_coupling
+        mass[nj:, :nj] = mass[:nj, nj:].T
+        mass[nj:, nj:] = self.beam.modal_mass
+        return mass
+
+    def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
+                         data: ArmData | None = None) -> np.ndarray:
+        """B(q) ddq + h(q, dq), (n,): the joint torques (N m), then the modal residuals (N)."""
+        q = self._vector(q, self.nq, "q")
+        dq = self._vector(dq, self.nq, "dq")
+        ddq = self._vector(ddq, self.nq, "ddq")
+        return self._inverse_dynamics(data or self._data, q, dq, ddq)
+
+    def nonlinear_effects(self, q: np.ndarray, dq: np.ndarray,
+                          data: ArmData | None = None) -> np.ndarray:
+        """h(q, dq) = C(q, dq) dq + K phi + D dphi + g(q), (n,)."""
+        q = self._vector(q, self.nq, "q")
+        dq = self._vector(dq, self.nq, "dq")
+        return self._inverse_dynamics(data or self._data, q, dq, self._zero_q)
+
+    def forward_dynamics(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray,
+                         data: ArmData | None = None) -> np.ndarray:
+        """ddq solving B(q) ddq + h(q, dq) = [tau; 0], (n,)."""
+        tau = self._vector(tau, self.n_joints, "tau")
+        rhs = -self.nonlinear_effects(q, dq, data)
+        rhs[: self.n_joints] += tau
+        return np.linalg.solve(self.mass_matrix(q, data), rhs)
+
+    def energy(self, q: np.ndarray, dq: np.ndarray,
+               data: ArmData | None = None) -> tuple[float, float]:
+        """(kinetic, potential) energy in J; potential = elastic + gravity (Pinocchio's reference)."""
+        q = self._vector(q, self.nq, "q")
+        dq = self._vector(dq, self.nq, "dq")
+        nj = self.n_joints
+        d = (data or self._data).pin
+        theta, dtheta, phi, dphi = q[:nj], dq[:nj], q[nj:], dq[nj:]
+        kinetic = pin.computeKineticEnergy(self.model, d, theta, dtheta)
+        potential = pin.computePotentialEnergy(self.model, d, theta)
+        velocity = pin.getFrameVelocity(self.model, d, self.flexible_frame, pin.LOCAL)
+        gravity_local = self._frame_rotation(d).T @ self.gravity
+        kinetic += self.beam.deformation_kinetic_energy(
+            np.array([velocity.linear[0], velocity.linear[1], velocity.angular[2]]), phi, dphi)
+        potential += self.beam.deformation_potential_energy(gravity_local, phi)
+        return float(kinetic), float(potential)
+
+    # ------------------------------------------------------------------ acceleration control
+    def acceleration_control(self, x: np.ndarray, u: np.ndarray,
+                             data: ArmData | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(ddphi, tau) = (R1(x, u), R2(x, u)) for the joint accelerations u = ddtheta.
+
+        R1 = -Bpp^-1 (Btp^T u + h_phi) (M,), m/s^2; R2 = Btt u + Btp ddphi + h_theta (N,), N m.
+        """
+        x = self._vector(x, self.nx, "x")
+        u = self._vector(u, self.n_joints, "u")
+        data = data or self._data
+        theta, phi, dtheta, dphi = self._split_state(x)
+        motion = self._frame_motion(data, theta, dtheta, u)
+        ddphi = self.beam.modal_acceleration(motion, phi, dphi)
+        wrench = self.beam.frame_wrench(motion, phi, dphi, ddphi)
+        return ddphi, self._rnea(data, theta, dtheta, u, wrench)
+
+    def acceleration_control_derivatives(self, x: np.ndarray, u: np.ndarray,
+                                         data: ArmData | None = None
+                                         ) -> AccelerationControlDerivatives:
+        """R1, R2 and their analytic first derivatives with respect to x and u.
+
+        Pinocchio supplies frame N's velocity and acceleration derivatives and the RNEA
+        derivatives with the beam's wrench held in the joint frame; the beam supplies the
+        partials of its terms; the chain rule joins them here.
+        """
+        x = self._vector(x, self.nx, "x")
+        u = self._vector(u, self.n_joints, "u")
+        data = data or self._data
+        d = data.pin
+        nj, nm = self.n_joints, self.n_modes
+        theta, phi, dtheta, dphi = self._split_state(x)
+
+        pin.computeForwardKinematicsDerivatives(self.model, d, theta, dtheta, u)
+        v_dq, a_dq, a_dv, a_da = pin.getFrameAccelerationDerivatives(
+            self.model, d, self.flexible_frame, pin.LOCAL)
+        motion = self._motion_from_data(d)
+        jacobian = a_da[_PLANAR]                       # (3, N): d nu / d dtheta = d dnu / d u
+        rotation_rate = jacobian[2]                   # d(angle of frame N) / d theta
+        gravity_local = self._frame_rotation(d).T @ self.gravity
+        motion_dtheta = np.empty((6, nj))
+        motion_dtheta[:3] = v_dq[_PLANAR]
+        motion_dtheta[3:] = a_dq[_PLANAR]
+        # d(R^T g)/d angle = (g_y, -g_x) in frame N; the accelerations carry -R^T g.
+        motion_dtheta[AX] -= gravity_local[1] * rotation_rate
+        motion_dtheta[AY] += gravity_local[0] * rotation_rate
+        motion_ddtheta = np.empty((6, nj))
+        motion_ddtheta[:3] = jacobian
+        motion_ddtheta[3:] = a_dv[_PLANAR]
+
+        ddphi, p_motion, p_phi, p_dphi = self.beam.modal_acceleration_derivatives(
+            motion, phi, dphi)
+        wrench, w_motion, w_phi, w_dphi, w_ddphi = self.beam.frame_wrench_derivatives(
+            motion, phi, dphi, ddphi)
+        # the wrench through ddphi = R1
+        w_motion = w_motion + w_ddphi @ p_motion
+        w_phi = w_phi + w_ddphi @ p_phi
+        w_dphi = w_dphi + w_ddphi @ p_dphi
+
+        self._set_wrench(data, wrench)
+        dtau_dq, dtau_dv, dtau_da = pin.computeRNEADerivatives(
+            self.model, d, theta, dtheta, u, data.fext)
+        tau = d.tau.copy()
+        jt = jacobian.T                               # tau += J^T wrench
+
+        ddphi_dx = np.empty((nm, self.nx))
+        ddphi_dx[:, :nj] = p_motion @ motion_dtheta
+        ddphi_dx[:, nj:self.nq] = p_phi
+        ddphi_dx[:, self.nq:self.nq + nj] = p_motion @ motion_ddtheta
+        ddphi_dx[:, self.nq + nj:] = p_dphi
+        ddphi_du = p_motion[:, 3:] @ jacobian
+
+        tau_dx = np.empty((nj, self.nx))
+        tau_dx[:, :nj] = dtau_dq + jt @ (w_motion @ motion_dtheta)
+        tau_dx[:, nj:self.nq] = jt @ w_phi
+        tau_dx[:, self.nq:self.nq + nj] = dtau_dv + jt @ (w_motion @ motion_ddtheta)
+        tau_dx[:, self.nq + nj:] = jt @ w_dphi
+        tau_du = np.triu(dtau_da) + np.triu(dtau_da, 1).T + jt @ (w_motion[:, 3:] @ jacobian)
+        return AccelerationControlDerivatives(ddphi, tau, ddphi_dx, ddphi_du, tau_dx, tau_du)
+
+    def acceleration_control_batch(self, x: np.ndarray, u: np.ndarray,
+                                   data: ArmData | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """R1 and R2 at many states: x (m, 2n), u (m, N) -> ddphi (m, M), tau (m, N).
+
+        Pinocchio runs state by state (two passes, kinematics then RNEA); the beam's terms run
+        over the whole batch at once.
+        """
+        x = self._matrix(x, self.nx, "x")
+        u = self._matrix(u, self.n_joints, "u")
+        if len(u) != len(x):
+            raise InputError(f"x has {len(x)} states but u has {len(u)} rows")
+        data = data or self._data
+        nj, nq = self.n_joints, self.nq
+        theta, phi, dtheta, dphi = x[:, :nj], x[:, nj:nq], x[:, nq:nq + nj], x[:, nq + nj:]
+        motion = np.empty((len(x), 6))
+        for k in range(len(x)):
+            motion[k] = self._frame_motion(data, theta[k], dtheta[k], u[k])
+        ddphi = self.beam.modal_acceleration(motion, phi, dphi)
+        wrench = self.beam.frame_wrench(motion, phi, dphi, ddphi)
+        tau = np.empty((len(x), nj))
+        for k in range(len(x)):
+            tau[k] = self._rnea(data, theta[k], dtheta[k], u[k], wrench[k])
+        return ddphi, tau
+
+    def state_derivative(self, x: np.ndarray, u: np.ndarray,
+                         data: ArmData | None = None) -> np.ndarray:
+        """f(x, u) = [dtheta, dphi, u, R1(x, u)] (paper Eq. 18), (2n,)."""
+        ddphi, _ = self.acceleration_control(x, u, data)
+        x = np.asarray(x, dtype=float)
+        return np.concatenate([x[self.nq:], np.asarray(u, dtype=float), ddphi])
+
+    # ------------------------------------------------------------------ internals
+    def _split_state(self, x: np.ndarray) -> tuple[np.ndarray, ...]:
+        nj, nq = self.n_joints, self.nq
+        return x[:nj], x[nj:nq], x[nq:nq + nj], x[nq + nj:]
+
+    def _inverse_dynamics(self, data: ArmData, q: np.ndarray, dq: np.ndarray,
+                          ddq: np.ndarray) -> np.ndarray:
+        nj = self.n_joints
+        theta, dtheta, ddtheta = q[:nj], dq[:nj], ddq[:nj]
+        phi, dphi, ddphi = q[nj:], dq[nj:], ddq[nj:]
+        motion = self._frame_motion(data, theta, dtheta, ddtheta)
+        wrench = self.beam.frame_wrench(motion, phi, dphi, ddphi)
+        tau = self._rnea(data, theta, dtheta, ddtheta, wrench)
+        return np.concatenate([tau, self.beam.modal_residual(motion, phi, dphi, ddphi)])
+
+    def _frame_rotation(self, d: pin.Data) -> np.ndarray:
+        return d.oMi[self.flexible_joint].rotation
+
+    def _motion_from_data(self, d: pin.Data) -> np.ndarray:
+        """[v_x, v_y, omega, a_x, a_y, domega] of frame N (LOCAL), gravity folded into a_x, a_y."""
+        velocity = pin.getFrameVelocity(self.model, d, self.flexible_frame, pin.LOCAL)
+        acceleration = pin.getFrameAcceleration(self.model, d, self.flexible_frame, pin.LOCAL)
+        motion = np.concatenate((velocity.vector, acceleration.vector))[_PLANAR_MOTION]
+        if self._in_plane_gravity:
+            motion[3:5] -= (self._frame_rotation(d).T @ self.gravity)[:2]
+        return motion
+
+    def _frame_motion(self, data: ArmData, theta: np.ndarray, dtheta: np.ndarray,
+                      ddtheta: np.ndarray) -> np.ndarray:
+        pin.forwardKinematics(self.model, data.pin, theta, dtheta, ddtheta)
+        return self._motion_from_data(data.pin)
+
+    def _set_wrench(self, data: ArmData, wrench: np.ndarray) -> None:
+        # The beam's deformation pushes back on frame N with -wrench.
+        force = np.zeros(6)
+        force[_PLANAR] = -wrench
+        data.fext[self.flexible_joint] = pin.Force(force)
+
+    def _rnea(self, data: ArmData, theta: np.ndarray, dtheta: np.ndarray, ddtheta: np.ndarray,
+              wrench: np.ndarray) -> np.ndarray:
+        self._set_wrench(data, wrench)
+        return pin.rnea(self.model, data.pin, theta, dtheta, ddtheta, data.fext).copy()
+
+    def _vector(self, value: object, size: int, name: str) -> np.ndarray:
+        array = np.asarray(value, dtype=float)
+        if array.shape != (size,):
+            raise InputError(f"{name} must have shape ({size},) for this arm "
+                             f"({self.n_joints} joints, {self.n_modes} modes), got "
+                             f"shape {array.shape}")
+        if not np.isfinite(array).all():
+            raise InputError(f"{name} contains non-finite values: {array}")
+        return array
+
+    def _matrix(self, value: object, columns: int, name: str) -> np.ndarray:
+        array = np.asarray(value, dtype=float)
+        if array.ndim != 2 or array.shape[1] != columns:
+            raise InputError(f"{name} must have shape (m, {columns}), got shape {array.shape}")
+        if not np.all(np.isfinite(array)):
+            raise InputError(f"{name} contains non-finite values")
+        return array
+
+    def __repr__(self) -> str:
+        return (f"FlexibleArm({self.model.name!r}, {self.n_joints} joints, {self.n_modes} modes, "
+                f"flexible link {self.flexible_link!r})")
+
+
+# ---------------------------------------------------------------------------------------------
+# Loading checks
+# ---------------------------------------------------------------------------------------------
+
+
+def _continuous_as_revolute(root: etree._Element) -> None:
+    """Pinocchio models a continuous joint by (cos, sin); pinflex uses the angle itself."""
+    for joint in root.findall("joint"):
+        if joint.get("type") == "continuous":
+            joint.set("type", "revolute")
+            limit = joint.find("limit")
+            if limit is None:
+                limit = etree.SubElement(joint, "limit", effort="0", velocity="0")
+            limit.set("lower", "-1e10")
+            limit.set("upper", "1e10")
+
+
+def _check_planar_chain(model: pin.Model, description: FlexibleLinkDescription,
+                        source: str) -> None:
+    """A serial chain of revolute joints about axes parallel to the base z, ending in the beam."""
+    names = list(model.names)
+    if model.njoints < 2:
+        raise ModelError(f"{source}: no movable joint")
+    for j in range(1, model.njoints):
+        kind = model.joints[j].shortname()
+        if kind in _PRISMATIC:
+            raise ModelError(f"{source}: joint '{names[j]}' is prismatic; pinflex supports "
+                             "revolute joints only")
+        if kind not in _REVOLUTE:
+            raise ModelError(f"{source}: joint '{names[j]}' is of kind {kind}; pinflex supports "
+                             "revolute joints only")
+        if model.parents[j] != j - 1:
+            raise ModelError(f"{source}: joint '{names[j]}' hangs on '{names[model.parents[j]]}', "
+                             "not on the previous joint: pinflex needs a serial chain, not a "
+                             "branching tree")
+    frame_id = model.getFrameId(description.link, pin.BODY)
+    frame = model.frames[frame_id]
+    if frame.parentJoint != model.njoints - 1:
+        raise ModelError(f"{source}: flexible link '{description.link}' is carried by joint "
+                         f"'{names[frame.parentJoint]}', but it must be the last link of the "
+                         f"chain (after joint '{names[-1]}')")
+    if not frame.placement.isIdentity(1e-12):
+        raise ModelError(f"{source}: flexible link '{description.link}' is not the child link of "
+                         "a movable joint")
+    data = model.createData()
+    q0 = np.zeros(model.nq)
+    pin.computeJointJacobians(model, data, q0)
+    axes = data.J[3:]                                  # world angular part, one column per joint
+    for j in range(model.nv):
+        axis = axes[:, j]
+        if abs(axis[0]) > 1e-9 or abs(axis[1]) > 1e-9:
+            raise ModelError(f"{source}: joint '{names[j + 1]}' turns about "
+                             f"{np.round(axis, 6).tolist()} in the base frame; pinflex needs every "
+                             "axis parallel to the base z axis (a planar arm)")
+    beam_z = data.oMi[model.njoints - 1].rotation[:, 2]
+    if abs(abs(beam_z[2]) - 1.0) > 1e-9:
+        raise ModelError(f"{source}: the frame of flexible link '{description.link}' is tilted "
+                         "out of the plane")
+
+
+# ---------------------------------------------------------------------------------------------
+# Bundled models
+# ---------------------------------------------------------------------------------------------
+
+
+def bundled_model(name: str) -> Path:
+    """Path of a bundled URDF: 'paper_arm', 'two_link_vertical' or 'four_link'."""
+    path = MODELS_DIR / f"{name}.urdf"
+    if not path.is_file():
+        available = sorted(p.stem for p in MODELS_DIR.glob("*.urdf"))
+        raise ModelError(f"no bundled model '{name}' (available: {', '.join(available)})")
+    return path
+
+
+def load_paper_arm(n_modes: int | None = None, damping_ratio: float | None = None) -> FlexibleArm:
+    """The paper's 3-link arm (MODEL.md section 1), from the bundled ``models/paper_arm.urdf``."""
+    return FlexibleArm.from_urdf(bundled_model("paper_arm"), n_modes=n_modes,
+                                 damping_ratio=damping_ratio)

@@ -1,0 +1,50 @@
+"""Shared fixtures and a finite-difference helper."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+import pinflex
+
+BUNDLED = ("paper_arm", "two_link_vertical", "four_link")
+
+
+@pytest.fixture(scope="session")
+def paper_arm() -> pinflex.FlexibleArm:
+    return pinflex.load_paper_arm()
+
+
+@pytest.fixture(scope="session", params=BUNDLED)
+def any_arm(request: pytest.FixtureRequest) -> pinflex.FlexibleArm:
+    return pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(request.param))
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20171230)
+
+
+def random_state(arm: pinflex.FlexibleArm, rng: np.random.Generator,
+                 deflection: float = 0.02) -> tuple[np.ndarray, np.ndarray]:
+    """(q, dq): joint angles of order 1 rad, deflections of order ``deflection`` m, speeds of
+    order 1 rad/s and 0.1 m/s."""
+    q = np.concatenate([rng.uniform(-1.5, 1.5, arm.n_joints),
+                        rng.normal(0.0, deflection, arm.n_modes)])
+    dq = np.concatenate([rng.normal(0.0, 1.0, arm.n_joints), rng.normal(0.0, 0.1, arm.n_modes)])
+    return q, dq
+
+
+def central_difference(function: Callable[[np.ndarray], np.ndarray], z: np.ndarray,
+                       step: float = 1e-6) -> np.ndarray:
+    """d function / d z by central differences, shape (len(f), len(z))."""
+    z = np.asarray(z, dtype=float)
+    columns = []
+    for i in range(z.size):
+        dz = np.zeros_like(z)
+        dz[i] = step
+        columns.append((np.atleast_1d(function(z + dz)) - np.atleast_1d(function(z - dz)))
+                       / (2.0 * step))
+    return np.array(columns).T

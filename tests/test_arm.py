@@ -1,0 +1,207 @@
+"""The coupled arm: mass matrix, bias vector, Lagrange's equations, R1/R2 and their derivatives."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import central_difference, random_state
+
+import pinflex
+
+
+def _crba(arm: pinflex.FlexibleArm, theta: np.ndarray) -> np.ndarray:
+    rigid = pin.crba(arm.model, arm.model.createData(), theta)
+    return np.triu(rigid) + np.triu(rigid, 1).T
+
+
+def test_joint_block_at_rest_shape_is_pinocchios_crba(any_arm, rng):
+    for _ in range(5):
+        q, _ = random_state(any_arm, rng)
+        q[any_arm.n_joints:] = 0.0
+        joint_block = any_arm.mass_matrix(q)[: any_arm.n_joints, : any_arm.n_joints]
+        np.testing.assert_allclose(joint_block, _crba(any_arm, q[: any_arm.n_joints]),
+                                   rtol=0, atol=1e-15)
+
+
+def test_paper_arm_crba_includes_hubs_and_payload(paper_arm):
+    """At theta = 0 the first joint sees every mass about the base axis (MODEL.md section 3)."""
+    lengths, bar_mass = (0.3, 0.3, 0.8), (0.12195, 0.12195, 0.1084)
+    thickness, hub, hub_inertia, payload = (0.015, 0.015, 0.0025), 0.2, 0.02, 0.25
+    inertia, start = 3 * hub_inertia, 0.0
+    for length, mass, t in zip(lengths, bar_mass, thickness):
+        inertia += mass * (length**2 + t**2) / 12.0 + mass * (start + length / 2.0) ** 2
+        start += length
+    inertia += hub * (0.3**2 + 0.6**2) + payload * 1.4**2
+    assert paper_arm.mass_matrix(np.zeros(5))[0, 0] == pytest.approx(inertia, rel=1e-12)
+
+
+def test_mass_matrix_is_symmetric_positive_definite(any_arm, rng):
+    for _ in range(20):
+        q, _ = random_state(any_arm, rng, deflection=0.05)
+        mass = any_arm.mass_matrix(q)
+        np.testing.assert_array_equal(mass, mass.T)
+        assert np.linalg.eigvalsh(mass).min() > 0.0
+
+
+def test_mass_matrix_is_the_hessian_of_the_kinetic_energy(any_arm, rng):
+    q, dq = random_state(any_arm, rng)
+
+    # T is quadratic in dq, so central differences are exact up to round-off at any step.
+    def momentum(v):
+        return central_difference(lambda w: np.array([any_arm.energy(q, w)[0]]), v, 1e-2)[0]
+
+    hessian = central_difference(momentum, dq, 1e-2)
+    np.testing.assert_allclose(hessian, any_arm.mass_matrix(q), atol=1e-11)
+
+
+def test_bias_vector_satisfies_lagranges_equations(any_arm, rng):
+    """h = d/dt(dT/d dq)|_{ddq=0} - dT/dq + dV/dq + D dq, all from the energy by differences."""
+    q, dq = random_state(any_arm, rng)
+    n = any_arm.nq
+    arm = any_arm
+
+    def momentum_at(qq):
+        return central_difference(lambda w: np.array([arm.energy(qq, w)[0]]), dq, 1e-6)[0]
+
+    momentum_rate = central_difference(lambda s: momentum_at(q + s[0] * dq), np.zeros(1),
+                                       1e-5)[:, 0]
+    kinetic_q = central_difference(lambda z: np.array([arm.energy(z, dq)[0]]), q, 1e-6)[0]
+    potential_q = central_difference(lambda z: np.array([arm.energy(z, dq)[1]]), q, 1e-7)[0]
+    damping = np.zeros(n)
+    damping[arm.n_joints:] = arm.beam.damping @ dq[arm.n_joints:]
+    lagrange = momentum_rate - kinetic_q + potential_q + damping
+    h = arm.nonlinear_effects(q, dq)
+    np.testing.assert_allclose(lagrange, h, atol=2e-6 * np.abs(h).max())
+
+
+def test_inverse_and_forward_dynamics_are_inverse(any_arm, rng):
+    q, dq = random_state(any_arm, rng)
+    ddq = rng.normal(size=any_arm.nq)
+    forces = any_arm.inverse_dynamics(q, dq, ddq)
+    np.testing.assert_allclose(
+        forces, any_arm.mass_matrix(q) @ ddq + any_arm.nonlinear_effects(q, dq), atol=1e-10)
+    tau = rng.normal(size=any_arm.n_joints)
+    ddq = any_arm.forward_dynamics(q, dq, tau)
+    np.testing.assert_allclose(any_arm.inverse_dynamics(q, dq, ddq),
+                               np.concatenate([tau, np.zeros(any_arm.n_modes)]), atol=1e-9)
+
+
+def test_acceleration_control_is_the_papers_r1_r2(any_arm, rng):
+    """R1 = -Bpp^-1 (Btp^T u + h_phi), R2 = Btt u + Btp R1 + h_theta (paper Eq. 17, 19)."""
+    q, dq = random_state(any_arm, rng)
+    u = rng.normal(size=any_arm.n_joints)
+    nj = any_arm.n_joints
+    mass, h = any_arm.mass_matrix(q), any_arm.nonlinear_effects(q, dq)
+    r1 = -np.linalg.solve(mass[nj:, nj:], mass[:nj, nj:].T @ u + h[nj:])
+    r2 = mass[:nj, :nj] @ u + mass[:nj, nj:] @ r1 + h[:nj]
+    ddphi, tau = any_arm.acceleration_control(np.concatenate([q, dq]), u)
+    np.testing.assert_allclose(ddphi, r1, rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(tau, r2, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("damping_ratio", [0.0, 0.03])
+def test_acceleration_control_derivatives_match_finite_differences(any_arm, rng, damping_ratio):
+    arm = pinflex.FlexibleArm.from_urdf(any_arm.source, damping_ratio=damping_ratio)
+    worst = 0.0
+    for _ in range(3):
+        q, dq = random_state(arm, rng)
+        x, u = np.concatenate([q, dq]), rng.normal(size=arm.n_joints)
+        d = arm.acceleration_control_derivatives(x, u)
+        values = arm.acceleration_control(x, u)
+        np.testing.assert_allclose(d.ddphi, values[0], rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(d.tau, values[1], rtol=1e-13, atol=1e-13)
+        # R1 and R2 reach 1e4 (the stiffness terms), so steps are chosen against round-off:
+        # central differences of 1e-5 in x, and of 1e-2 in u, where both are affine.
+        numeric_x = central_difference(lambda z, u=u: np.concatenate(arm.acceleration_control(z, u)),
+                                       x, 1e-5)
+        numeric_u = central_difference(lambda w, x=x: np.concatenate(arm.acceleration_control(x, w)),
+                                       u, 1e-2)
+        analytic_x = np.vstack([d.ddphi_dx, d.tau_dx])
+        analytic_u = np.vstack([d.ddphi_du, d.tau_du])
+        for analytic, numeric in ((analytic_x, numeric_x), (analytic_u, numeric_u)):
+            error = np.abs(analytic - numeric).max() / np.abs(numeric).max()
+            worst = max(worst, error)
+    assert worst < 1e-9
+
+
+def test_torque_per_joint_acceleration_is_the_schur_complement(any_arm, rng):
+    """d tau / d u = Btt - Btp Bpp^-1 Btp^T: symmetric positive definite."""
+    q, dq = random_state(any_arm, rng)
+    nj = any_arm.n_joints
+    mass = any_arm.mass_matrix(q)
+    schur = mass[:nj, :nj] - mass[:nj, nj:] @ np.linalg.solve(mass[nj:, nj:], mass[nj:, :nj])
+    d = any_arm.acceleration_control_derivatives(np.concatenate([q, dq]),
+                                                 rng.normal(size=nj))
+    np.testing.assert_allclose(d.tau_du, schur, rtol=1e-10, atol=1e-13)
+    assert np.linalg.eigvalsh(d.tau_du).min() > 0.0
+
+
+def test_batch_equals_single_states(any_arm, rng):
+    states = np.array([np.concatenate(random_state(any_arm, rng)) for _ in range(25)])
+    controls = rng.normal(size=(25, any_arm.n_joints))
+    ddphi, tau = any_arm.acceleration_control_batch(states, controls)
+    assert ddphi.shape == (25, any_arm.n_modes) and tau.shape == (25, any_arm.n_joints)
+    for k in range(25):
+        single = any_arm.acceleration_control(states[k], controls[k])
+        np.testing.assert_allclose(ddphi[k], single[0], rtol=1e-13, atol=1e-14)
+        np.testing.assert_allclose(tau[k], single[1], rtol=1e-13, atol=1e-14)
+
+
+def test_state_derivative_stacks_velocities_controls_and_r1(paper_arm, rng):
+    q, dq = random_state(paper_arm, rng)
+    x, u = np.concatenate([q, dq]), rng.normal(size=3)
+    f = paper_arm.state_derivative(x, u)
+    np.testing.assert_array_equal(f[:5], dq)
+    np.testing.assert_array_equal(f[5:8], u)
+    np.testing.assert_allclose(f[8:], paper_arm.acceleration_control(x, u)[0], rtol=1e-15)
+
+
+def test_vertical_arm_hangs_under_gravity(rng):
+    """Static equilibrium of the vertical 2-link arm, horizontal: the beam sags by the gravity
+    load and the joint torques hold the weights (statics by hand)."""
+    arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model("two_link_vertical"))
+    beam = arm.beam
+    g = 9.81
+    # Modal statics under the distributed weight: K phi = -g a.
+    phi = -np.linalg.solve(beam.stiffness, g * beam.a)
+    q = np.concatenate([np.zeros(2), phi])
+    h = arm.nonlinear_effects(q, np.zeros(arm.nq))
+    np.testing.assert_allclose(h[2:], 0.0, atol=1e-12)
+    # The joint-2 torque holds the beam's, payload's and hub's weight about joint 2, the tip
+    # moment arm shortened by nothing (deflection is along y, gravity along -y).
+    rigid = pin.computeGeneralizedGravity(arm.model, arm.model.createData(), np.zeros(2))
+    np.testing.assert_allclose(h[:2], rigid, rtol=1e-12)
+    # Exact beam sag under its weight plus the payload is q L^4/8EI + P L^3/3EI; two or three
+    # modes capture it to a fraction of a percent.
+    load, length, ei = beam.mass_per_length * g, beam.length, beam.flexural_rigidity
+    exact = -(load * length**4 / (8 * ei) + beam.tip_mass * g * length**3 / (3 * ei))
+    assert phi.sum() == pytest.approx(exact, rel=5e-3)
+
+
+def test_tip_kinematics(any_arm, rng):
+    nj = any_arm.n_joints
+    theta = rng.uniform(-1.0, 1.0, nj)
+    np.testing.assert_allclose(any_arm.tip_jacobian(theta),
+                               central_difference(any_arm.rigid_tip, theta, 1e-7), atol=1e-8)
+    q = np.concatenate([theta, rng.normal(0.0, 0.01, any_arm.n_modes)])
+    offset = any_arm.elastic_tip(q) - any_arm.rigid_tip(theta)
+    # the deflection is along frame N's y axis, at right angles to the last link
+    angle = theta.sum()
+    np.testing.assert_allclose(offset, any_arm.tip_deflection(q) * np.array(
+        [-np.sin(angle), np.cos(angle)]), atol=1e-15)
+
+
+def test_paper_arm_stretched_pose_is_singular(paper_arm):
+    np.testing.assert_allclose(paper_arm.rigid_tip(np.zeros(3)), [1.4, 0.0], atol=1e-15)
+    singular_values = np.linalg.svd(paper_arm.tip_jacobian(np.zeros(3)), compute_uv=False)
+    assert singular_values[0] > 1.0 and singular_values[1] < 1e-12
+
+
+def test_data_buffers_are_independent(paper_arm, rng):
+    q, dq = random_state(paper_arm, rng)
+    data = paper_arm.create_data()
+    expected = paper_arm.nonlinear_effects(q, dq)
+    other_q, other_dq = random_state(paper_arm, rng)
+    paper_arm.nonlinear_effects(other_q, other_dq, data)
+    np.testing.assert_array_equal(paper_arm.nonlinear_effects(q, dq, data), expected)
