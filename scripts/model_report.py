@@ -20,6 +20,19 @@ def central_difference(function, z, step):
     return np.array(columns).T
 
 
+def derivative_errors(model: pinflex.FlexibleArm, rng: np.random.Generator) -> tuple[float, float]:
+    """Relative errors of the analytic d(R1, R2)/dx and d(R1, R2)/du at one random state."""
+    x = np.concatenate([rng.uniform(-1.5, 1.5, model.n_joints), rng.normal(0, 0.02, model.n_modes),
+                        rng.normal(0, 1.0, model.n_joints), rng.normal(0, 0.1, model.n_modes)])
+    u = rng.normal(size=model.n_joints)
+    d = model.acceleration_control_derivatives(x, u)
+    # steps against round-off (R1 reaches 1e4); both are affine in u
+    nx = central_difference(lambda z: np.concatenate(model.acceleration_control(z, u)), x, 1e-5)
+    nu = central_difference(lambda w: np.concatenate(model.acceleration_control(x, w)), u, 1e-2)
+    ax, au = np.vstack([d.ddphi_dx, d.tau_dx]), np.vstack([d.ddphi_du, d.tau_du])
+    return np.abs(ax - nx).max() / np.abs(nx).max(), np.abs(au - nu).max() / np.abs(nu).max()
+
+
 def main() -> None:
     arm = pinflex.load_paper_arm()
     omega = arm.natural_frequencies()
@@ -53,21 +66,8 @@ def main() -> None:
     rng = np.random.default_rng(0)
     for name in ("paper_arm", "two_link_vertical", "four_link"):
         model = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(name))
-        worst_x = worst_u = 0.0
-        for _ in range(10):
-            x = np.concatenate([rng.uniform(-1.5, 1.5, model.n_joints),
-                                rng.normal(0, 0.02, model.n_modes),
-                                rng.normal(0, 1.0, model.n_joints), rng.normal(0, 0.1, model.n_modes)])
-            u = rng.normal(size=model.n_joints)
-            d = model.acceleration_control_derivatives(x, u)
-            nx = central_difference(lambda z, u=u: np.concatenate(model.acceleration_control(z, u)),
-                                    x, 1e-5)
-            nu = central_difference(lambda w, x=x: np.concatenate(model.acceleration_control(x, w)),
-                                    u, 1e-2)
-            ax, au = np.vstack([d.ddphi_dx, d.tau_dx]), np.vstack([d.ddphi_du, d.tau_du])
-            worst_x = max(worst_x, np.abs(ax - nx).max() / np.abs(nx).max())
-            worst_u = max(worst_u, np.abs(au - nu).max() / np.abs(nu).max())
-        print(f"  {name:18s} d/dx {worst_x:.1e}   d/du {worst_u:.1e}")
+        errors = np.array([derivative_errors(model, rng) for _ in range(10)]).max(axis=0)
+        print(f"  {name:18s} d/dx {errors[0]:.1e}   d/du {errors[1]:.1e}")
 
     theta = rng.uniform(-1, 1, 3)
     rigid = pin.crba(arm.model, arm.model.createData(), theta)
