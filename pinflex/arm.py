@@ -25,7 +25,11 @@ one it uses the arm's own, so the arm is not thread-safe unless each thread brin
 
 from __future__ import annotations
 
+import os
+import tempfile
+from contextlib import contextmanager
 from dataclasses import dataclass
+from numbers import Integral, Real
 from pathlib import Path
 
 import numpy as np
@@ -141,20 +145,40 @@ class FlexibleArm:
         ``n_modes``, ``damping_ratio`` and ``gravity`` override the file's values. Anything that
         is not a planar chain of revolute joints ending in the flexible link is a ModelError.
         """
+        if not isinstance(path, str | os.PathLike):
+            raise InputError(f"path must be a file path, got {path!r}")
+        if n_modes is not None and (isinstance(n_modes, bool) or not isinstance(n_modes, Integral)
+                                    or n_modes < 1):
+            raise InputError(f"n_modes must be an integer >= 1, got {n_modes!r}")
+        if damping_ratio is not None and (isinstance(damping_ratio, bool)
+                                          or not isinstance(damping_ratio, Real)
+                                          or not damping_ratio >= 0.0):
+            raise InputError(f"damping_ratio must be a number >= 0, got {damping_ratio!r}")
+        if gravity is not None:
+            try:
+                g = np.asarray(gravity, dtype=float)
+            except (TypeError, ValueError):
+                g = None
+            if g is None or g.shape != (3,) or not np.isfinite(g).all():
+                raise InputError(f"gravity must be 3 finite numbers (m/s^2), got {gravity!r}")
         path = Path(path)
         tree = parse_urdf_file(path)
         root = tree.getroot()
         description = read_flexible_link(root, source=str(path))
         beam = description.beam(n_modes=n_modes, damping_ratio=damping_ratio)
         _continuous_as_revolute(root)
-        try:
-            model = pin.buildModelFromXML(etree.tostring(root, encoding="unicode"))
-        except Exception as exc:  # Pinocchio's parser raises plain RuntimeError/ValueError
-            raise ModelError(f"Pinocchio cannot build a model from {path}: {exc}") from None
-        g = np.asarray(description.gravity if gravity is None else gravity, dtype=float)
-        if g.shape != (3,) or not np.all(np.isfinite(g)):
-            raise ModelError(f"gravity must be 3 finite numbers, got {gravity!r}")
-        model.gravity = pin.Motion(g, np.zeros(3))
+        with _captured_stderr() as messages:
+            try:
+                model = pin.buildModelFromXML(etree.tostring(root, encoding="unicode"))
+            except Exception:  # Pinocchio's parser raises plain RuntimeError/ValueError
+                model = None
+        if model is None:
+            # urdfdom explains itself on stderr only: bring its words into the message.
+            detail = " ".join(line.strip() for line in messages() if line.startswith("Error:"))
+            raise ModelError(f"Pinocchio cannot build a model from {path}: "
+                             f"{detail.replace('Error: ', '') or 'invalid URDF'}")
+        model.gravity = pin.Motion(np.asarray(gravity if gravity is not None
+                                              else description.gravity, dtype=float), np.zeros(3))
         _check_planar_chain(model, description, str(path))
         return cls(model, beam, description.link, source=str(path))
 
@@ -193,7 +217,7 @@ class FlexibleArm:
         d = (data or self._data).pin
         jacobian = pin.computeFrameJacobian(self.model, d, theta, self.tip_frame,
                                             pin.LOCAL_WORLD_ALIGNED)
-        return jacobian[:2].copy()
+        return _columns(jacobian, self.n_joints)[:2].copy()
 
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q: np.ndarray, data: ArmData | None = None) -> np.ndarray:
@@ -211,8 +235,8 @@ class FlexibleArm:
         rigid = mass[:nj, :nj]
         rigid[:] = pin.crba(self.model, d, theta)
         rigid[self._lower] = rigid.T[self._lower]      # Pinocchio fills the upper triangle only
-        jacobian = pin.computeFrameJacobian(self.model, d, theta, self.flexible_frame,
-                                            pin.LOCAL)[_PLANAR]
+        jacobian = _columns(pin.computeFrameJacobian(self.model, d, theta, self.flexible_frame,
+                                                     pin.LOCAL), nj)[_PLANAR]
         deformation = jacobian.T @ self.beam.frame_inertia(phi) @ jacobian
         rigid += 0.5 * (deformation + deformation.T)  # symmetric to the last bit
         mass[:nj, nj:] = jacobian.T @ self._frame_coupling
@@ -293,8 +317,8 @@ class FlexibleArm:
         theta, phi, dtheta, dphi = self._split_state(x)
 
         pin.computeForwardKinematicsDerivatives(self.model, d, theta, dtheta, u)
-        v_dq, a_dq, a_dv, a_da = pin.getFrameAccelerationDerivatives(
-            self.model, d, self.flexible_frame, pin.LOCAL)
+        v_dq, a_dq, a_dv, a_da = (_columns(m, nj) for m in pin.getFrameAccelerationDerivatives(
+            self.model, d, self.flexible_frame, pin.LOCAL))
         motion = self._motion_from_data(d)
         jacobian = a_da[_PLANAR]                       # (3, N): d nu / d dtheta = d dnu / d u
         rotation_rate = jacobian[2]                   # d(angle of frame N) / d theta
@@ -414,7 +438,7 @@ class FlexibleArm:
         return pin.rnea(self.model, data.pin, theta, dtheta, ddtheta, data.fext).copy()
 
     def _vector(self, value: object, size: int, name: str) -> np.ndarray:
-        array = np.asarray(value, dtype=float)
+        array = _float_array(value, name)
         if array.shape != (size,):
             raise InputError(f"{name} must have shape ({size},) for this arm "
                              f"({self.n_joints} joints, {self.n_modes} modes), got "
@@ -424,7 +448,7 @@ class FlexibleArm:
         return array
 
     def _matrix(self, value: object, columns: int, name: str) -> np.ndarray:
-        array = np.asarray(value, dtype=float)
+        array = _float_array(value, name)
         if array.ndim != 2 or array.shape[1] != columns:
             raise InputError(f"{name} must have shape (m, {columns}), got shape {array.shape}")
         if not np.all(np.isfinite(array)):
@@ -436,9 +460,42 @@ class FlexibleArm:
                 f"flexible link {self.flexible_link!r})")
 
 
+def _float_array(value: object, name: str) -> np.ndarray:
+    if isinstance(value, np.ndarray) and value.dtype.kind == "f":
+        return value                                  # the common case, kept cheap
+    try:
+        array = np.asarray(value)
+        if array.dtype.kind != "c":
+            return array.astype(float, copy=False)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be an array of numbers, got {value!r}") from None
+    raise InputError(f"{name} must be real, got a complex array")
+
+
 # ---------------------------------------------------------------------------------------------
 # Loading checks
 # ---------------------------------------------------------------------------------------------
+
+
+def _columns(matrix: np.ndarray, n_columns: int) -> np.ndarray:
+    """Pinocchio's matrices with one column come back as vectors: restore the column."""
+    return matrix.reshape(-1, n_columns)
+
+
+@contextmanager
+def _captured_stderr():
+    """Collect what C++ code writes to file descriptor 2 (urdfdom's error lines) meanwhile."""
+    lines: list[str] = []
+    with tempfile.TemporaryFile(mode="w+") as sink:
+        saved = os.dup(2)
+        try:
+            os.dup2(sink.fileno(), 2)
+            yield lambda: lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            lines.extend(sink.read().splitlines())
 
 
 def _continuous_as_revolute(root: etree._Element) -> None:
@@ -467,9 +524,12 @@ def _check_planar_chain(model: pin.Model, description: FlexibleLinkDescription,
         if kind not in _REVOLUTE:
             raise ModelError(f"{source}: joint '{names[j]}' is of kind {kind}; pinflex supports "
                              "revolute joints only")
-        if model.parents[j] != j - 1:
-            raise ModelError(f"{source}: joint '{names[j]}' hangs on '{names[model.parents[j]]}', "
-                             "not on the previous joint: pinflex needs a serial chain, not a "
+    for j in range(model.njoints):
+        children = [names[k] for k in range(1, model.njoints) if model.parents[k] == j]
+        if len(children) > 1:
+            carrier = "the base" if j == 0 else f"joint '{names[j]}'"
+            raise ModelError(f"{source}: {carrier} carries {len(children)} joints "
+                             f"({', '.join(children)}): pinflex needs a serial chain, not a "
                              "branching tree")
     frame_id = model.getFrameId(description.link, pin.BODY)
     frame = model.frames[frame_id]
@@ -483,7 +543,7 @@ def _check_planar_chain(model: pin.Model, description: FlexibleLinkDescription,
     data = model.createData()
     q0 = np.zeros(model.nq)
     pin.computeJointJacobians(model, data, q0)
-    axes = data.J[3:]                                  # world angular part, one column per joint
+    axes = _columns(data.J, model.nv)[3:]            # world angular part, one column per joint
     for j in range(model.nv):
         axis = axes[:, j]
         if abs(axis[0]) > 1e-9 or abs(axis[1]) > 1e-9:

@@ -28,16 +28,20 @@ def _describe(arm: FlexibleArm) -> str:
              f"{arm.n_modes} modes: q = [theta_1..{arm.n_joints}, phi_1..{arm.n_modes}]",
              f"  gravity (base frame): {np.array2string(arm.gravity, precision=4)} m/s^2",
              "",
-             f"  {'joint':10s} {'body':>8s} {'mass kg':>9s} {'com x m':>9s} {'Izz kg m^2':>11s}"
+             f"  {'joint':10s} {'link':>10s} {'mass kg':>9s} {'com x m':>9s} {'Izz@com':>10s}"
              f" {'|tau| max':>10s} {'|dtheta| max':>12s}"]
+    links = {}
+    for frame in model.frames:
+        if frame.type == pin.FrameType.BODY:
+            links.setdefault(frame.parentJoint, frame.name)
     for j in range(1, model.njoints):
         inertia = model.inertias[j]
         lines.append(
-            f"  {model.names[j]:10s} {j:8d} {inertia.mass:9.5f} {inertia.lever[0]:9.5f} "
-            f"{inertia.inertia[2, 2]:11.6f} {arm.effort_limit[j - 1]:10.4g} "
+            f"  {model.names[j]:10s} {links[j]:>10s} {inertia.mass:9.5f} {inertia.lever[0]:9.5f} "
+            f"{inertia.inertia[2, 2]:10.6f} {arm.effort_limit[j - 1]:10.4g} "
             f"{arm.velocity_limit[j - 1]:12.4g}")
-    lines += ["  (rigid bodies as Pinocchio merged them: bar, hub, and on the last body the "
-              "payload at the undeformed tip)", "",
+    lines += ["  (rigid bodies as Pinocchio merged them: bar and hub, on the last one the payload "
+              "at the undeformed tip; kg, m, kg m^2, N m, rad/s)", "",
               "  flexible link (clamped-free Euler-Bernoulli beam, tip mass):",
               f"    L = {beam.length:g} m, EI = {beam.flexural_rigidity:.6g} N m^2, "
               f"rho*A = {beam.mass_per_length:.6g} kg/m, beam mass = {beam.mass:.6g} kg",
@@ -105,7 +109,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return args.run(args)
     except PinflexError as exc:
-        print(f"pinflex {args.command}: error: {exc}", file=sys.stderr)
+        message = " ".join(str(exc).split())  # one line, whatever the exception holds
+        print(f"pinflex {args.command}: error: {message}", file=sys.stderr)
         return 2
 
 

@@ -106,6 +106,10 @@ class ArmParameters:
         [limits]                         # optional, written as URDF <limit effort velocity>
         effort = 0.06                    # N m
         velocity = 0.5                   # rad/s
+
+    Without ``[limits]`` the joints are written as URDF ``continuous`` joints (a ``revolute`` one
+    must state both limits); one of the two left out is written as 0, which pinflex reads as
+    "no limit".
     """
 
     name: str
@@ -153,8 +157,8 @@ class ArmParameters:
         if not path.is_file():
             raise ModelError(f"parameter file not found: {path}")
         try:
-            table = tomllib.loads(path.read_text())
-        except tomllib.TOMLDecodeError as exc:
+            table = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise ModelError(f"malformed TOML in {path}: {exc}") from None
         return cls.from_dict(table, source=str(path))
 
@@ -164,6 +168,8 @@ class ArmParameters:
                     source)
         hub = table.get("hub", {})
         _known_keys(hub, {"mass", "inertia"}, f"{source} [hub]")
+        hub_mass = _number(hub, "mass", f"{source} [hub]", 0.0)
+        hub_inertia = _number(hub, "inertia", f"{source} [hub]", 0.0)
         links_table = table.get("link")
         if not isinstance(links_table, list) or not links_table:
             raise ModelError(f"{source}: no [[link]] tables")
@@ -177,8 +183,8 @@ class ArmParameters:
                 width=_number(entry, "width", where),
                 thickness=_number(entry, "thickness", where),
                 density=_number(entry, "density", where),
-                hub_mass=_number(entry, "hub_mass", where, hub.get("mass", 0.0)),
-                hub_inertia=_number(entry, "hub_inertia", where, hub.get("inertia", 0.0)),
+                hub_mass=_number(entry, "hub_mass", where, hub_mass),
+                hub_inertia=_number(entry, "hub_inertia", where, hub_inertia),
             ))
         flexible = table.get("flexible")
         if not isinstance(flexible, dict):
@@ -188,10 +194,17 @@ class ArmParameters:
         _known_keys(payload, {"mass"}, f"{source} [payload]")
         limits = table.get("limits", {})
         _known_keys(limits, {"effort", "velocity"}, f"{source} [limits]")
+        limit_values = {}
+        for key in ("effort", "velocity"):
+            if key in limits:
+                limit_values[key] = _number(limits, key, f"{source} [limits]")
+                _positive(f"{source} [limits] {key}", limit_values[key])
         gravity = table.get("gravity", DEFAULT_GRAVITY)
         if not (isinstance(gravity, list | tuple) and len(gravity) == 3
-                and all(isinstance(g, int | float) for g in gravity)):
-            raise ModelError(f"{source}: gravity must be a list of 3 numbers, got {gravity!r}")
+                and all(isinstance(g, int | float) and not isinstance(g, bool)
+                        and math.isfinite(g) for g in gravity)):
+            raise ModelError(f"{source}: gravity must be a list of 3 finite numbers, "
+                             f"got {gravity!r}")
         modes = flexible.get("modes", 2)
         if not isinstance(modes, int) or isinstance(modes, bool):
             raise ModelError(f"{source} [flexible]: modes must be an integer, got {modes!r}")
@@ -203,8 +216,8 @@ class ArmParameters:
             damping_ratio=_number(flexible, "damping_ratio", f"{source} [flexible]", 0.0),
             payload_mass=_number(payload, "mass", f"{source} [payload]", 0.0),
             gravity=tuple(float(g) for g in gravity),
-            effort_limit=limits.get("effort"),
-            velocity_limit=limits.get("velocity"),
+            effort_limit=limit_values.get("effort"),
+            velocity_limit=limit_values.get("velocity"),
         )
 
 
@@ -236,13 +249,18 @@ def build_urdf(params: ArmParameters) -> yourdfpy.URDF:
         material=_material("hub", _HUB_COLOUR))])]
     joints = []
     parent, offset = "base_link", 0.0
-    limit = yourdfpy.Limit(effort=params.effort_limit, velocity=params.velocity_limit,
-                           lower=-2.0 * math.pi, upper=2.0 * math.pi)
+    # URDF's revolute joints must state effort and velocity limits; an arm without them gets
+    # continuous joints (no limit at all), which pinflex reads as revolute ones.
+    limited = params.effort_limit is not None or params.velocity_limit is not None
+    limit = (yourdfpy.Limit(effort=params.effort_limit or 0.0,
+                            velocity=params.velocity_limit or 0.0,
+                            lower=-2.0 * math.pi, upper=2.0 * math.pi) if limited else None)
+    joint_type = "revolute" if limited else "continuous"
     n = len(params.links)
     for i, (link, name) in enumerate(zip(params.links, params.link_names), start=1):
         flexible = i == n
         joints.append(yourdfpy.Joint(
-            name=f"joint{i}", type="revolute", parent=parent, child=name,
+            name=f"joint{i}", type=joint_type, parent=parent, child=name,
             origin=_origin(offset), axis=np.array([0.0, 0.0, 1.0]), limit=limit))
         links.append(yourdfpy.Link(
             name=name,
@@ -355,7 +373,8 @@ def parse_urdf_file(path: str | Path) -> etree._ElementTree:
         raise ModelError(f"URDF file not found: {path}")
     try:
         tree = etree.parse(str(path), etree.XMLParser(remove_comments=True))
-    except etree.XMLSyntaxError as exc:
+    except (etree.XMLSyntaxError, OSError) as exc:
+        # lxml reports bytes that are not in the declared encoding as an OSError
         raise ModelError(f"malformed XML in {path}: {exc}") from None
     if tree.getroot().tag != "robot":
         raise ModelError(f"{path}: the root element is <{tree.getroot().tag}>, not <robot>")
@@ -380,7 +399,11 @@ def read_flexible_link(root: etree._Element, source: str = "URDF") -> FlexibleLi
     length = _float_attribute(flexible, "length", where)
     _positive(f"{where} length", length)
     n_modes = _int_attribute(flexible, "modes", where, default=2)
+    if n_modes < 1:
+        raise ModelError(f"{where}: modes must be an integer >= 1, got {n_modes}")
     damping_ratio = _float_attribute(flexible, "damping_ratio", where, default=0.0)
+    if damping_ratio < 0.0:
+        raise ModelError(f"{where}: damping_ratio must be >= 0, got {damping_ratio:g}")
 
     section = flexible.find("section")
     if section is None:
@@ -420,7 +443,7 @@ def read_flexible_link(root: etree._Element, source: str = "URDF") -> FlexibleLi
 def _check_beam_inertial(link: etree._Element, name: str, length: float, mass_per_length: float,
                          source: str) -> None:
     inertial = link.find("inertial")
-    mass = _inertial_mass(inertial)
+    mass = _inertial_mass(inertial, f"{source}: link '{name}'")
     expected = mass_per_length * length
     if not math.isclose(mass, expected, rel_tol=1e-3):
         raise ModelError(
@@ -431,7 +454,8 @@ def _check_beam_inertial(link: etree._Element, name: str, length: float, mass_pe
     if not (math.isclose(com[0], length / 2.0, rel_tol=1e-6, abs_tol=1e-9)
             and abs(com[1]) < 1e-9):
         raise ModelError(f"{source}: flexible link '{name}' has its centre of mass at "
-                         f"{tuple(com)}, expected ({length / 2:g}, 0, z): the beam lies along x")
+                         f"{_format_xyz(com)}, expected ({length / 2:g}, 0, z): the beam lies "
+                         "along x")
 
 
 def _check_payload(root: etree._Element, links: dict, flexible: str, payload: str,
@@ -440,33 +464,39 @@ def _check_payload(root: etree._Element, links: dict, flexible: str, payload: st
         raise ModelError(f"{source}: payload link '{payload}' is not a link of the URDF")
     mount = [j for j in root.findall("joint")
              if j.find("child") is not None and j.find("child").get("link") == payload]
-    if (len(mount) != 1 or mount[0].get("type") != "fixed"
-            or mount[0].find("parent").get("link") != flexible):
+    parent = mount[0].find("parent") if len(mount) == 1 else None
+    if (parent is None or mount[0].get("type") != "fixed" or parent.get("link") != flexible):
         raise ModelError(f"{source}: payload link '{payload}' must hang on one fixed joint "
                          f"from the flexible link '{flexible}'")
     xyz = _origin_xyz(mount[0])
     if not (math.isclose(xyz[0], length, rel_tol=1e-9, abs_tol=1e-12) and abs(xyz[1]) < 1e-12):
-        raise ModelError(f"{source}: payload '{payload}' is mounted at {tuple(xyz)}, but the beam's "
-                         f"tip is at ({length:g}, 0, z) of '{flexible}'")
+        raise ModelError(f"{source}: payload '{payload}' is mounted at {_format_xyz(xyz)}, but the "
+                         f"beam's tip is at ({length:g}, 0, z) of '{flexible}'")
+    where = f"{source}: payload link '{payload}'"
     inertial = links[payload].find("inertial")
-    mass = _inertial_mass(inertial)
+    mass = _inertial_mass(inertial, where)
     if mass < 0.0:
-        raise ModelError(f"{source}: payload '{payload}' has negative mass {mass:g}")
+        raise ModelError(f"{where} has negative mass {mass:g}")
     if inertial is not None:
         com = _origin_xyz(inertial)
         inertia = inertial.find("inertia")
         rotary = 0.0 if inertia is None else max(
-            abs(float(inertia.get(k, 0.0))) for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))
+            abs(_float_attribute(inertia, key, f"{where} <inertia>", default=0.0))
+            for key in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))
         if np.linalg.norm(com[:2]) > 1e-12 or rotary > 0.0:
-            raise ModelError(f"{source}: payload '{payload}' must be a point mass at its link "
-                             "origin (no offset, zero inertia): the mode shapes assume one")
+            raise ModelError(f"{where} must be a point mass at its link origin (no offset, zero "
+                             "inertia): the mode shapes assume one")
     return mass
 
 
-def _inertial_mass(inertial: etree._Element | None) -> float:
+def _inertial_mass(inertial: etree._Element | None, where: str) -> float:
     if inertial is None or inertial.find("mass") is None:
         return 0.0
-    return _float_attribute(inertial.find("mass"), "value", "<mass>")
+    return _float_attribute(inertial.find("mass"), "value", f"{where} <inertial> <mass>")
+
+
+def _format_xyz(xyz: np.ndarray) -> str:
+    return "(" + ", ".join(f"{v:g}" for v in xyz) + ")"
 
 
 def _origin_xyz(element: etree._Element | None) -> np.ndarray:
@@ -523,6 +553,8 @@ def _vector_attribute(element: etree._Element, key: str, where: str,
         raise ModelError(f"{where}: attribute '{key}' = {raw!r} is not {size} numbers") from None
     if len(values) != size:
         raise ModelError(f"{where}: attribute '{key}' = {raw!r} is not {size} numbers")
+    if not all(math.isfinite(v) for v in values):
+        raise ModelError(f"{where}: attribute '{key}' = {raw!r} is not finite")
     return values
 
 

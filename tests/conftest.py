@@ -17,8 +17,22 @@ def paper_arm() -> pinflex.FlexibleArm:
     return pinflex.load_paper_arm()
 
 
-@pytest.fixture(scope="session", params=BUNDLED)
+@pytest.fixture(scope="session")
+def one_link_arm(tmp_path_factory: pytest.TempPathFactory) -> pinflex.FlexibleArm:
+    """The paper's flexible link alone on one joint, hub included: the smallest chain (N = 1)."""
+    paper = pinflex.ArmParameters.from_toml(pinflex.MODELS_DIR / "paper_arm.toml")
+    params = pinflex.ArmParameters(
+        name="one_link", links=paper.links[-1:], youngs_modulus=paper.youngs_modulus, modes=3,
+        payload_mass=paper.payload_mass)
+    return pinflex.FlexibleArm.from_urdf(
+        pinflex.write_urdf(params, tmp_path_factory.mktemp("one_link") / "one_link.urdf"))
+
+
+@pytest.fixture(scope="session", params=(*BUNDLED, "one_link"))
 def any_arm(request: pytest.FixtureRequest) -> pinflex.FlexibleArm:
+    """Each bundled arm, and a one-joint arm (Pinocchio returns its one-column matrices as vectors)."""
+    if request.param == "one_link":
+        return request.getfixturevalue("one_link_arm")
     return pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(request.param))
 
 

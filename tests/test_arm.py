@@ -36,6 +36,22 @@ def test_paper_arm_crba_includes_hubs_and_payload(paper_arm):
     assert paper_arm.mass_matrix(np.zeros(5))[0, 0] == pytest.approx(inertia, rel=1e-12)
 
 
+def test_one_link_mass_matrix_in_closed_form(one_link_arm):
+    """One flexible link on its hub: B = [[J_hub + m (L^2 + t^2)/12 + m L^2/4 + m_p L^2 + ...,
+    b^T], [b, Mphi]]; at phi = 0 the hub frame does not translate, so only b couples."""
+    arm, beam = one_link_arm, one_link_arm.beam
+    length, mass, t = beam.length, beam.mass, 0.0025
+    mass_matrix = arm.mass_matrix(np.zeros(arm.nq))
+    rigid = 0.02 + mass * (length**2 + t**2) / 12 + mass * length**2 / 4 + beam.tip_mass * length**2
+    assert mass_matrix[0, 0] == pytest.approx(rigid, rel=1e-12)
+    np.testing.assert_allclose(mass_matrix[0, 1:], beam.b, rtol=1e-12)
+    np.testing.assert_allclose(mass_matrix[1:, 1:], beam.modal_mass, rtol=0, atol=0)
+    # deflected: the rotary inertia grows by phi^T Mphi phi
+    phi = np.array([0.01, -0.002, 0.0005])
+    deflected = arm.mass_matrix(np.concatenate([[0.3], phi]))
+    assert deflected[0, 0] == pytest.approx(rigid + phi @ beam.modal_mass @ phi, rel=1e-12)
+
+
 def test_mass_matrix_is_symmetric_positive_definite(any_arm, rng):
     for _ in range(20):
         q, _ = random_state(any_arm, rng, deflection=0.05)
