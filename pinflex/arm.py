@@ -28,7 +28,7 @@ from __future__ import annotations
 import os
 import tempfile
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from numbers import Integral, Real
 from pathlib import Path
 
@@ -81,10 +81,11 @@ class ArmData:
 
 @dataclass(frozen=True)
 class AccelerationControlDerivatives:
-    """R1, R2 and their first derivatives at one state (shapes for N joints, M modes, n = N + M).
+    """R1, R2 and their first derivatives (shapes for N joints, M modes, n = N + M).
 
-    ddphi (M,), tau (N,); ddphi_dx (M, 2n), ddphi_du (M, N); tau_dx (N, 2n), tau_du (N, N).
-    Both are affine in u, so ddphi_du and tau_du do not depend on u.
+    ddphi (M,), tau (N,); ddphi_dx (M, 2n), ddphi_du (M, N); tau_dx (N, 2n), tau_du (N, N);
+    from the batch form, each with a leading axis of length m. Both are affine in u, so
+    ddphi_du and tau_du do not depend on u.
     """
 
     ddphi: np.ndarray
@@ -303,64 +304,95 @@ class FlexibleArm:
     def acceleration_control_derivatives(self, x: np.ndarray, u: np.ndarray,
                                          data: ArmData | None = None
                                          ) -> AccelerationControlDerivatives:
-        """R1, R2 and their analytic first derivatives with respect to x and u.
+        """R1, R2 and their analytic first derivatives with respect to x and u at one state.
 
         Pinocchio supplies frame N's velocity and acceleration derivatives and the RNEA
         derivatives with the beam's wrench held in the joint frame; the beam supplies the
-        partials of its terms; the chain rule joins them here.
+        partials of its terms; the chain rule joins them (see
+        :meth:`acceleration_control_derivatives_batch`, which this evaluates for one state).
         """
         x = self._vector(x, self.nx, "x")
         u = self._vector(u, self.n_joints, "u")
-        data = data or self._data
-        d = data.pin
-        nj, nm = self.n_joints, self.n_modes
-        theta, phi, dtheta, dphi = self._split_state(x)
+        batch = self._derivatives(data or self._data, x[None], u[None])
+        return AccelerationControlDerivatives(*(getattr(batch, f.name)[0] for f in fields(batch)))
 
-        pin.computeForwardKinematicsDerivatives(self.model, d, theta, dtheta, u)
-        v_dq, a_dq, a_dv, a_da = (_columns(m, nj) for m in pin.getFrameAccelerationDerivatives(
-            self.model, d, self.flexible_frame, pin.LOCAL))
-        motion = self._motion_from_data(d)
-        jacobian = a_da[_PLANAR]                       # (3, N): d nu / d dtheta = d dnu / d u
-        rotation_rate = jacobian[2]                   # d(angle of frame N) / d theta
-        gravity_local = self._frame_rotation(d).T @ self.gravity
-        motion_dtheta = np.empty((6, nj))
-        motion_dtheta[:3] = v_dq[_PLANAR]
-        motion_dtheta[3:] = a_dq[_PLANAR]
-        # d(R^T g)/d angle = (g_y, -g_x) in frame N; the accelerations carry -R^T g.
-        motion_dtheta[AX] -= gravity_local[1] * rotation_rate
-        motion_dtheta[AY] += gravity_local[0] * rotation_rate
-        motion_ddtheta = np.empty((6, nj))
-        motion_ddtheta[:3] = jacobian
-        motion_ddtheta[3:] = a_dv[_PLANAR]
+    def acceleration_control_derivatives_batch(self, x: np.ndarray, u: np.ndarray,
+                                               data: ArmData | None = None
+                                               ) -> AccelerationControlDerivatives:
+        """R1, R2 and their derivatives at many states: x (m, 2n), u (m, N).
 
+        The fields carry a leading axis of length m: ddphi (m, M), tau (m, N), ddphi_dx
+        (m, M, 2n), ddphi_du (m, M, N), tau_dx (m, N, 2n), tau_du (m, N, N).
+        """
+        x = self._matrix(x, self.nx, "x")
+        u = self._matrix(u, self.n_joints, "u")
+        if len(u) != len(x):
+            raise InputError(f"x has {len(x)} states but u has {len(u)} rows")
+        return self._derivatives(data or self._data, x, u)
+
+    def _derivatives(self, data: ArmData, x: np.ndarray, u: np.ndarray
+                     ) -> AccelerationControlDerivatives:
+        model, d = self.model, data.pin
+        m, nj, nq = len(x), self.n_joints, self.nq
+        theta, phi, dtheta, dphi = x[:, :nj], x[:, nj:nq], x[:, nq:nq + nj], x[:, nq + nj:]
+
+        # Pinocchio, state by state: frame N's motion and its derivatives (LOCAL, planar rows).
+        motion = np.empty((m, 6))
+        motion_dtheta = np.empty((m, 6, nj))          # d motion / d theta
+        motion_ddtheta = np.empty((m, 6, nj))         # d motion / d dtheta
+        jacobian = np.empty((m, 3, nj))               # d nu / d dtheta = d dnu / d u
+        gravity_local = np.zeros((m, 2))
+        for k in range(m):
+            pin.computeForwardKinematicsDerivatives(model, d, theta[k], dtheta[k], u[k])
+            v_dq, a_dq, a_dv, a_da = pin.getFrameAccelerationDerivatives(
+                model, d, self.flexible_frame, pin.LOCAL)
+            motion[k] = self._motion_from_data(d)
+            motion_dtheta[k, :3] = _columns(v_dq, nj)[_PLANAR]
+            motion_dtheta[k, 3:] = _columns(a_dq, nj)[_PLANAR]
+            motion_ddtheta[k, 3:] = _columns(a_dv, nj)[_PLANAR]
+            jacobian[k] = _columns(a_da, nj)[_PLANAR]
+            if self._in_plane_gravity:
+                gravity_local[k] = (self._frame_rotation(d).T @ self.gravity)[:2]
+        motion_ddtheta[:, :3] = jacobian
+        # d(R^T g)/d angle = (g_y, -g_x) in frame N, and the accelerations carry -R^T g.
+        rotation_rate = jacobian[:, 2]                # d(angle of frame N) / d theta
+        motion_dtheta[:, AX] -= gravity_local[:, 1:2] * rotation_rate
+        motion_dtheta[:, AY] += gravity_local[:, 0:1] * rotation_rate
+
+        # The beam, over the whole batch.
         ddphi, p_motion, p_phi, p_dphi = self.beam.modal_acceleration_derivatives(
             motion, phi, dphi)
         wrench, w_motion, w_phi, w_dphi, w_ddphi = self.beam.frame_wrench_derivatives(
             motion, phi, dphi, ddphi)
-        # the wrench through ddphi = R1
-        w_motion = w_motion + w_ddphi @ p_motion
+        w_motion = w_motion + w_ddphi @ p_motion      # the wrench through ddphi = R1
         w_phi = w_phi + w_ddphi @ p_phi
         w_dphi = w_dphi + w_ddphi @ p_dphi
 
-        self._set_wrench(data, wrench)
-        dtau_dq, dtau_dv, dtau_da = pin.computeRNEADerivatives(
-            self.model, d, theta, dtheta, u, data.fext)
-        tau = d.tau.copy()
-        jt = jacobian.T                               # tau += J^T wrench
+        # Pinocchio again: RNEA and its derivatives with the beam's wrench on joint N.
+        tau = np.empty((m, nj))
+        dtau_dq, dtau_dv, dtau_da = (np.empty((m, nj, nj)) for _ in range(3))
+        for k in range(m):
+            self._set_wrench(data, wrench[k])
+            dtau_dq[k], dtau_dv[k], dtau_da[k] = pin.computeRNEADerivatives(
+                model, d, theta[k], dtheta[k], u[k], data.fext)
+            tau[k] = d.tau
+        lower, upper = self._lower, self._lower[::-1]
+        dtau_da[:, lower[0], lower[1]] = dtau_da[:, upper[0], upper[1]]  # Pinocchio fills the upper
 
-        ddphi_dx = np.empty((nm, self.nx))
-        ddphi_dx[:, :nj] = p_motion @ motion_dtheta
-        ddphi_dx[:, nj:self.nq] = p_phi
-        ddphi_dx[:, self.nq:self.nq + nj] = p_motion @ motion_ddtheta
-        ddphi_dx[:, self.nq + nj:] = p_dphi
-        ddphi_du = p_motion[:, 3:] @ jacobian
-
-        tau_dx = np.empty((nj, self.nx))
-        tau_dx[:, :nj] = dtau_dq + jt @ (w_motion @ motion_dtheta)
-        tau_dx[:, nj:self.nq] = jt @ w_phi
-        tau_dx[:, self.nq:self.nq + nj] = dtau_dv + jt @ (w_motion @ motion_ddtheta)
-        tau_dx[:, self.nq + nj:] = jt @ w_dphi
-        tau_du = np.triu(dtau_da) + np.triu(dtau_da, 1).T + jt @ (w_motion[:, 3:] @ jacobian)
+        jt = np.swapaxes(jacobian, -1, -2)            # tau += J^T wrench
+        nm = self.n_modes
+        ddphi_dx = np.empty((m, nm, self.nx))
+        ddphi_dx[..., :nj] = p_motion @ motion_dtheta
+        ddphi_dx[..., nj:nq] = p_phi
+        ddphi_dx[..., nq:nq + nj] = p_motion @ motion_ddtheta
+        ddphi_dx[..., nq + nj:] = p_dphi
+        ddphi_du = p_motion[..., 3:] @ jacobian
+        tau_dx = np.empty((m, nj, self.nx))
+        tau_dx[..., :nj] = dtau_dq + jt @ (w_motion @ motion_dtheta)
+        tau_dx[..., nj:nq] = jt @ w_phi
+        tau_dx[..., nq:nq + nj] = dtau_dv + jt @ (w_motion @ motion_ddtheta)
+        tau_dx[..., nq + nj:] = jt @ w_dphi
+        tau_du = dtau_da + jt @ (w_motion[..., 3:] @ jacobian)
         return AccelerationControlDerivatives(ddphi, tau, ddphi_dx, ddphi_du, tau_dx, tau_du)
 
     def acceleration_control_batch(self, x: np.ndarray, u: np.ndarray,

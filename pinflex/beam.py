@@ -111,15 +111,19 @@ class _MovingFrameTerms:
 
     def modal_acceleration_derivatives(self, frame_motion: np.ndarray, phi: np.ndarray,
                                        dphi: np.ndarray) -> tuple[np.ndarray, ...]:
-        """ddphi and its partials for one state: (ddphi, d/dframe_motion (M, 6), d/dphi, d/ddphi)."""
-        vx, _, omega, _, _, _ = frame_motion
+        """ddphi and its partials, for one state or a batch.
+
+        Returns (ddphi (..., M), d/dframe_motion (..., M, 6), d/dphi (..., M, M), d/ddphi (M, M)).
+        """
+        vx, _, omega, _, _, _ = frame_motion.T
         inv_a, inv_b, inv_k_t, inv_d_t = self._inverse_terms
-        d_motion = np.zeros((len(self.a), 6))
-        d_motion[:, VX] = -omega * inv_a
-        d_motion[:, OMEGA] = -vx * inv_a + 2.0 * omega * phi
-        d_motion[:, AY] = -inv_a
-        d_motion[:, DOMEGA] = -inv_b
-        d_phi = omega**2 * np.eye(len(self.a)) - inv_k_t.T
+        omega_, vx_ = np.asarray(omega)[..., None], np.asarray(vx)[..., None]
+        d_motion = np.zeros((*np.shape(phi), 6))
+        d_motion[..., VX] = -omega_ * inv_a
+        d_motion[..., OMEGA] = -vx_ * inv_a + 2.0 * omega_ * phi
+        d_motion[..., AY] = -inv_a
+        d_motion[..., DOMEGA] = -inv_b
+        d_phi = (omega_ * omega_)[..., None] * np.eye(len(self.a)) - inv_k_t.T
         return self.modal_acceleration(frame_motion, phi, dphi), d_motion, d_phi, -inv_d_t.T
 
     def frame_wrench(self, frame_motion: np.ndarray, phi: np.ndarray, dphi: np.ndarray,
@@ -140,27 +144,30 @@ class _MovingFrameTerms:
 
     def frame_wrench_derivatives(self, frame_motion: np.ndarray, phi: np.ndarray,
                                  dphi: np.ndarray, ddphi: np.ndarray) -> tuple[np.ndarray, ...]:
-        """The wrench and its partials for one state.
+        """The wrench and its partials, for one state or a batch.
 
-        Returns (wrench (3,), d/dframe_motion (3, 6), d/dphi (3, M), d/ddphi (3, M), d/dddphi (3, M)).
+        Returns (wrench (..., 3), d/dframe_motion (..., 3, 6), d/dphi (..., 3, M),
+        d/ddphi (..., 3, M), d/dddphi (3, M) = :attr:`frame_coupling`).
         """
-        _, vy, omega, ax, _, domega = frame_motion
-        a, b = self.a, self.b
+        _, vy, omega, ax, _, domega = frame_motion.T
+        a = self.a
         s0, s1 = phi @ a, dphi @ a
-        m_phi, m_dphi = self.modal_mass @ phi, self.modal_mass @ dphi
-        d_motion = np.zeros((3, 6))
-        d_motion[0, OMEGA], d_motion[0, DOMEGA] = -2.0 * s1, -s0
-        d_motion[1, OMEGA] = -2.0 * omega * s0
-        d_motion[2, VY] = omega * s0
-        d_motion[2, OMEGA] = 2.0 * (phi @ m_dphi) + vy * s0
-        d_motion[2, AX] = -s0
-        d_motion[2, DOMEGA] = phi @ m_phi
-        d_phi = np.stack([-domega * a, -omega**2 * a,
-                          (omega * vy - ax) * a + 2.0 * domega * m_phi + 2.0 * omega * m_dphi])
-        d_dphi = np.stack([-2.0 * omega * a, np.zeros_like(a), 2.0 * omega * m_phi])
-        d_ddphi = np.stack([np.zeros_like(a), a, b])
+        m_phi, m_dphi = phi @ self.modal_mass, dphi @ self.modal_mass
+        d_motion = np.zeros((*np.shape(s0), 3, 6))
+        d_motion[..., 0, OMEGA] = -2.0 * s1
+        d_motion[..., 0, DOMEGA] = -s0
+        d_motion[..., 1, OMEGA] = -2.0 * omega * s0
+        d_motion[..., 2, VY] = omega * s0
+        d_motion[..., 2, OMEGA] = 2.0 * np.vecdot(phi, m_dphi) + vy * s0
+        d_motion[..., 2, AX] = -s0
+        d_motion[..., 2, DOMEGA] = np.vecdot(phi, m_phi)
+        omega_, domega_ = np.asarray(omega)[..., None], np.asarray(domega)[..., None]
+        d_phi = np.stack([-domega_ * a, -(omega_ * omega_) * a,
+                          np.asarray(omega * vy - ax)[..., None] * a + 2.0 * domega_ * m_phi
+                          + 2.0 * omega_ * m_dphi], axis=-2)
+        d_dphi = np.stack([-2.0 * omega_ * a, np.zeros_like(m_phi), 2.0 * omega_ * m_phi], axis=-2)
         wrench = self.frame_wrench(frame_motion, phi, dphi, ddphi)
-        return wrench, d_motion, d_phi, d_dphi, d_ddphi
+        return wrench, d_motion, d_phi, d_dphi, self.frame_coupling
 
     def frame_inertia(self, phi: np.ndarray) -> np.ndarray:
         """G(phi) (3, 3): the deformation's share of the mass matrix in frame-N velocity coordinates.
@@ -175,7 +182,7 @@ class _MovingFrameTerms:
     @property
     def frame_coupling(self) -> np.ndarray:
         """C (3, M) = [0; a^T; b^T] (kg, kg m): the velocity coupling of frame N and the modes."""
-        return np.stack([np.zeros_like(self.a), self.a, self.b])
+        return self._frame_coupling
 
     def deformation_kinetic_energy(self, velocity: np.ndarray, phi: np.ndarray,
                                    dphi: np.ndarray) -> float:
@@ -242,6 +249,7 @@ class EulerBernoulliBeam(_MovingFrameTerms):
     _c_growing: np.ndarray = field(init=False, repr=False)
     _scale: np.ndarray = field(init=False, repr=False)
     _inverse_terms: tuple = field(init=False, repr=False)
+    _frame_coupling: np.ndarray = field(init=False, repr=False)
 
     @classmethod
     def from_section(
@@ -313,7 +321,8 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         m_inv = np.linalg.inv(self.modal_mass)
         set_(self, "_inverse_terms", (m_inv @ self.a, m_inv @ self.b,
                                       (m_inv @ self.stiffness).T, (m_inv @ self.damping).T))
-        for name in ("eigenvalues", "natural_frequencies", "a", "b", "modal_mass",
+        set_(self, "_frame_coupling", np.stack([np.zeros_like(self.a), self.a, self.b]))
+        for name in ("_frame_coupling", "eigenvalues", "natural_frequencies", "a", "b", "modal_mass",
                      "stiffness", "damping"):
             getattr(self, name).setflags(write=False)
 

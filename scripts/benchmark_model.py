@@ -50,6 +50,9 @@ def main() -> None:
          per_call_us(lambda: arm.acceleration_control_derivatives(x, u), args.repeat), 150),
         (f"R1/R2 values, batch of {args.batch}, per state",
          per_call_us(lambda: arm.acceleration_control_batch(xs, us), 20) / args.batch, 10),
+        (f"R1/R2 with derivatives, batch of {args.batch}, per state",
+         per_call_us(lambda: arm.acceleration_control_derivatives_batch(xs, us), 5) / args.batch,
+         None),
     ]
     print(f"model {args.model}: {arm.n_joints} joints, {arm.n_modes} modes")
     print(f"{'evaluation':46s} {'us':>9s} {'target':>8s}")
