@@ -15,23 +15,35 @@ from .arm import (
 )
 from .beam import EulerBernoulliBeam
 from .description import ArmParameters, write_urdf
-from .errors import InputError, ModelError, PinflexError
+from .errors import ConvergenceWarning, InputError, ModelError, PinflexError
+from .problems import Joints, PointToPoint, Tip, Weights, paper_case
 from .simulation import Simulation, simulate
+from .solution import Solution, load_solution
+from .solver import solve
 
 __all__ = [
     "MODELS_DIR",
     "AccelerationControlDerivatives",
     "ArmData",
     "ArmParameters",
+    "ConvergenceWarning",
     "EulerBernoulliBeam",
     "FlexibleArm",
     "InputError",
+    "Joints",
     "ModelError",
     "PinflexError",
+    "PointToPoint",
     "Simulation",
+    "Solution",
+    "Tip",
+    "Weights",
     "bundled_model",
     "load_paper_arm",
+    "load_solution",
+    "paper_case",
     "simulate",
+    "solve",
     "write_urdf",
 ]
 

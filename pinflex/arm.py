@@ -419,6 +419,43 @@ class FlexibleArm:
             tau[k] = self._rnea(data, theta[k], dtheta[k], u[k], wrench[k])
         return ddphi, tau
 
+    def acceleration_control_affine_batch(self, x: np.ndarray, data: ArmData | None = None
+                                          ) -> tuple[np.ndarray, ...]:
+        """R1 and R2 as affine maps of u at many states: R1 = ddphi0 + A u, R2 = tau0 + B_u u.
+
+        x (m, 2n) -> ddphi0 (m, M), tau0 (m, N), A = dR1/du (m, M, N), B_u = dR2/du (m, N, N),
+        with A = -Mphi^-1 B_tp^T and B_u = B_tt + B_tp A the Schur complement of B in its joint
+        block. Cheaper than the derivatives when only the dependence on u is needed.
+        """
+        x = self._matrix(x, self.nx, "x")
+        data = data or self._data
+        model, d = self.model, data.pin
+        m, nj, nq = len(x), self.n_joints, self.nq
+        theta, phi, dtheta, dphi = x[:, :nj], x[:, nj:nq], x[:, nq:nq + nj], x[:, nq + nj:]
+        zero = np.zeros(nj)
+        motion = np.empty((m, 6))
+        rigid = np.empty((m, nj, nj))
+        jacobian = np.empty((m, 3, nj))
+        for k in range(m):
+            rigid[k] = pin.crba(model, d, theta[k])
+            jacobian[k] = _columns(pin.computeFrameJacobian(model, d, theta[k], self.flexible_frame,
+                                                            pin.LOCAL), nj)[_PLANAR]
+            motion[k] = self._frame_motion(data, theta[k], dtheta[k], zero)
+        ddphi = self.beam.modal_acceleration(motion, phi, dphi)
+        wrench = self.beam.frame_wrench(motion, phi, dphi, ddphi)
+        tau = np.empty((m, nj))
+        for k in range(m):
+            tau[k] = self._rnea(data, theta[k], dtheta[k], zero, wrench[k])
+        lower, upper = self._lower, self._lower[::-1]
+        rigid[:, lower[0], lower[1]] = rigid[:, upper[0], upper[1]]
+        jt = np.swapaxes(jacobian, 1, 2)
+        inertia = self.beam.frame_inertia_batch(phi)                     # (m, 3, 3)
+        coupling = jt @ self.beam.frame_coupling                          # B_tp (m, N, M)
+        inv_mass = np.linalg.inv(self.beam.modal_mass)
+        slope_phi = -inv_mass @ np.swapaxes(coupling, 1, 2)               # (m, M, N)
+        slope_tau = rigid + jt @ inertia @ jacobian + coupling @ slope_phi
+        return ddphi, tau, slope_phi, 0.5 * (slope_tau + np.swapaxes(slope_tau, 1, 2))
+
     def state_derivative(self, x: np.ndarray, u: np.ndarray,
                          data: ArmData | None = None) -> np.ndarray:
         """f(x, u) = [dtheta, dphi, u, R1(x, u)] (paper Eq. 18), (2n,)."""

@@ -179,6 +179,14 @@ class _MovingFrameTerms:
         s0 = -(phi @ self.a)
         return np.array(((0.0, 0.0, s0), (0.0, 0.0, 0.0), (s0, 0.0, phi @ self.modal_mass @ phi)))
 
+    def frame_inertia_batch(self, phi: np.ndarray) -> np.ndarray:
+        """:meth:`frame_inertia` at many modal states: phi (m, M) -> G (m, 3, 3)."""
+        s0 = phi @ self.a
+        inertia = np.zeros((len(phi), 3, 3))
+        inertia[:, 0, 2] = inertia[:, 2, 0] = -s0
+        inertia[:, 2, 2] = np.vecdot(phi @ self.modal_mass, phi)
+        return inertia
+
     @property
     def frame_coupling(self) -> np.ndarray:
         """C (3, M) = [0; a^T; b^T] (kg, kg m): the velocity coupling of frame N and the modes."""

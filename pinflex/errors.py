@@ -18,3 +18,7 @@ class ModelError(PinflexError, ValueError):
 
 class InputError(PinflexError, ValueError):
     """An argument passed to the API has the wrong shape, type or value."""
+
+
+class ConvergenceWarning(UserWarning):
+    """A solver returned a result that did not converge; its ``converged`` flag is False."""

@@ -1,0 +1,235 @@
+r"""Pontryagin's maximum principle as a two-point boundary-value problem for ``solve_bvp``.
+
+For a problem
+
+.. math::  \min_u J = \int_0^T L(x, u)\,dt, \quad \dot x = f(x, u), \quad
+           \psi(x(0), \lambda(0), x(T), \lambda(T), p) = 0,
+
+with the Hamiltonian :math:`H = L + \lambda^T f` strictly convex in u, the necessary conditions
+are :math:`u^* = \arg\min_u H` and the canonical system
+
+.. math::  \dot x = \partial H / \partial \lambda = f(x, u^*), \qquad
+           \dot\lambda = -\partial H / \partial x \,|_{u^*},
+
+a BVP in y = [x; lambda] of size 2 n_x with 2 n_x + n_p boundary conditions (n_p unknown
+constants p, such as the multipliers of end-point constraints in transversality conditions).
+
+A problem supplies u* and, at u*, f, dH/dx and L (:meth:`OptimalControlProblem.canonical`), all
+vectorised over the mesh nodes; this module builds the canonical system, its Jacobian by forward
+differences of that analytic first-order right-hand side (all perturbations in one batched
+call), the boundary conditions' Jacobian by central differences, and runs ``solve_bvp``.
+"""
+
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_bvp
+
+__all__ = ["BVPResult", "CanonicalSystem", "OptimalControlProblem", "rate_scale", "solve_canonical"]
+
+
+class OptimalControlProblem(ABC):
+    """What the indirect method needs of a problem; every array is batched over m nodes.
+
+    Attributes: ``n_state`` (n_x), ``n_control`` (n_u), ``n_parameters`` (n_p), ``duration`` (T).
+    """
+
+    n_state: int
+    n_control: int
+    n_parameters: int = 0
+    duration: float
+
+    @abstractmethod
+    def canonical(self, x: np.ndarray, costate: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(u*, f, dH/dx, L) at x, costate (m, n_x): shapes (m, n_u), (m, n_x), (m, n_x), (m,).
+
+        u* = argmin_u H(x, u, lambda); f, L and the partial dH/dx (u held fixed, which at u* is
+        the total derivative) are evaluated at u*.
+        """
+
+    @abstractmethod
+    def boundary_residual(self, x0: np.ndarray, costate0: np.ndarray, x1: np.ndarray,
+                          costate1: np.ndarray, parameters: np.ndarray) -> np.ndarray:
+        """The 2 n_x + n_p boundary conditions psi = 0, (2 n_x + n_p,)."""
+
+    def optimal_control(self, x: np.ndarray, costate: np.ndarray) -> np.ndarray:
+        """u* along a trajectory, (m, n_u)."""
+        return self.canonical(x, costate)[0]
+
+    def hamiltonian(self, x: np.ndarray, costate: np.ndarray) -> np.ndarray:
+        """H(x, u*, lambda) = L + lambda^T f along a trajectory, (m,)."""
+        _, f, _, running = self.canonical(x, costate)
+        return running + np.sum(costate * f, axis=1)
+
+
+@dataclass
+class EvaluationCounts:
+    """How often solve_bvp asked for the right-hand side, its Jacobian and the BCs."""
+
+    rhs: int = 0
+    rhs_nodes: int = 0
+    jacobian: int = 0
+    jacobian_nodes: int = 0
+    boundary: int = 0
+    seconds_rhs: float = 0.0
+    seconds_jacobian: float = 0.0
+
+
+class CanonicalSystem:
+    """The canonical equations of a problem in ``solve_bvp``'s conventions (z of shape (2 n_x, m)).
+
+    solve_bvp sees scaled variables z = y / scale (``scale`` (2 n_x,), default ones). Its error
+    test, |residual_i| / (1 + |dz_i/dt|) < tol, then holds each component to its own size: with
+    scale_i the size of dy_i/dt, a fast costate of amplitude 1e3 is held to 1e-6 of that, not to
+    1e-6 absolute where it crosses zero.
+    """
+
+    def __init__(self, problem: OptimalControlProblem, scale: np.ndarray | None = None,
+                 relative_step: float = 1e-7) -> None:
+        self.problem = problem
+        self.n = 2 * problem.n_state
+        self.scale = np.ones(self.n) if scale is None else np.asarray(scale, dtype=float)
+        self.relative_step = relative_step
+        self.counts = EvaluationCounts()
+
+    def _rhs(self, z: np.ndarray) -> np.ndarray:
+        nx = self.problem.n_state
+        y = z * self.scale[:, None]
+        _, f, h_x, _ = self.problem.canonical(y[:nx].T, y[nx:].T)
+        return np.vstack([f.T, -h_x.T]) / self.scale[:, None]
+
+    def fun(self, t: np.ndarray, y: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
+        start = time.perf_counter()
+        out = self._rhs(y)
+        self.counts.rhs += 1
+        self.counts.rhs_nodes += y.shape[1]
+        self.counts.seconds_rhs += time.perf_counter() - start
+        return out
+
+    def fun_jac(self, t: np.ndarray, y: np.ndarray, p: np.ndarray | None = None):
+        """d rhs / dy, (n, n, m), by forward differences, all n perturbations in one call."""
+        start = time.perf_counter()
+        n, m = y.shape
+        steps = self.relative_step * np.maximum(1.0, np.abs(y))        # (n, m)
+        perturbed = np.repeat(y[:, None, :], n + 1, axis=1)           # (n, n + 1, m)
+        index = np.arange(n)
+        perturbed[index, index + 1, :] += steps
+        values = self._rhs(perturbed.reshape(n, -1)).reshape(n, n + 1, m)
+        jacobian = (values[:, 1:, :] - values[:, :1, :]) / steps[None, :, :]
+        self.counts.jacobian += 1
+        self.counts.jacobian_nodes += m * (n + 1)
+        self.counts.seconds_jacobian += time.perf_counter() - start
+        if self.problem.n_parameters:
+            return jacobian, np.zeros((n, self.problem.n_parameters, m))
+        return jacobian
+
+    def bc(self, za: np.ndarray, zb: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
+        self.counts.boundary += 1
+        nx = self.problem.n_state
+        p = np.zeros(0) if p is None else p
+        ya, yb = za * self.scale, zb * self.scale
+        return self.problem.boundary_residual(ya[:nx], ya[nx:], yb[:nx], yb[nx:], p)
+
+    def bc_jac(self, ya: np.ndarray, yb: np.ndarray, p: np.ndarray | None = None):
+        """Central differences of the boundary conditions: (dbc/dya, dbc/dyb[, dbc/dp])."""
+        p = np.zeros(0) if p is None else np.asarray(p, dtype=float)
+        z = np.concatenate([ya, yb, p])
+        n = self.n
+        columns = []
+        for i in range(z.size):
+            step = 1e-7 * max(1.0, abs(z[i]))
+            hi, lo = z.copy(), z.copy()
+            hi[i] += step
+            lo[i] -= step
+            columns.append((self.bc(hi[:n], hi[n:2 * n], hi[2 * n:])
+                            - self.bc(lo[:n], lo[n:2 * n], lo[2 * n:])) / (2.0 * step))
+        jacobian = np.array(columns).T
+        if self.problem.n_parameters:
+            return jacobian[:, :n], jacobian[:, n:2 * n], jacobian[:, 2 * n:]
+        return jacobian[:, :n], jacobian[:, n:2 * n]
+
+
+@dataclass
+class BVPResult:
+    """solve_bvp's answer with the diagnostics a user needs to judge it.
+
+    ``max_residual`` is the largest relative residual of the collocation (solve_bvp's measure,
+    to compare with ``tol``) and ``max_residual_time`` the middle of the interval where it sits;
+    ``bc_residual`` the largest absolute boundary-condition residual.
+    """
+
+    success: bool
+    status: int
+    message: str
+    t: np.ndarray
+    y: np.ndarray
+    parameters: np.ndarray
+    interpolant: object
+    niter: int
+    n_nodes: int
+    max_residual: float
+    max_residual_time: float
+    bc_residual: float
+    tol: float
+    seconds: float
+    counts: EvaluationCounts = field(default_factory=EvaluationCounts)
+
+    def describe(self) -> str:
+        verdict = "converged" if self.success else "FAILED"
+        return (f"solve_bvp {verdict} (status {self.status}: {self.message}); "
+                f"{self.niter} iterations, {self.n_nodes} nodes, max relative residual "
+                f"{self.max_residual:.2e} at t = {self.max_residual_time:.3f} s (tol {self.tol:g}), "
+                f"boundary residual {self.bc_residual:.1e}, {self.seconds:.2f} s")
+
+
+def solve_canonical(problem: OptimalControlProblem, t: np.ndarray, y: np.ndarray,
+                    parameters: np.ndarray | None = None, tol: float = 1e-6,
+                    max_nodes: int = 20000, bc_tol: float | None = None,
+                    scale: np.ndarray | None = None) -> BVPResult:
+    """Solve the canonical BVP of ``problem`` from the guess y (2 n_x, m) on the mesh t (m,).
+
+    ``scale`` (2 n_x,) is the size of each component's rate (see :class:`CanonicalSystem`);
+    :func:`rate_scale` estimates it from an earlier solution. The result is in y, unscaled.
+    """
+    system = CanonicalSystem(problem, scale)
+    s = system.scale[:, None]
+    p = None if not problem.n_parameters else np.asarray(parameters, dtype=float)
+    start = time.perf_counter()
+    sol = solve_bvp(system.fun, system.bc, t, np.asarray(y) / s, p=p, fun_jac=system.fun_jac,
+                    bc_jac=system.bc_jac, tol=tol, max_nodes=max_nodes,
+                    bc_tol=tol if bc_tol is None else bc_tol)
+    seconds = time.perf_counter() - start
+    residuals = np.asarray(sol.rms_residuals)
+    worst = int(np.argmax(residuals)) if residuals.size else 0
+    params = np.zeros(0) if sol.p is None else np.asarray(sol.p)
+    bc_value = system.bc(sol.y[:, 0], sol.y[:, -1], params)
+    interpolant = sol.sol
+
+    def unscaled(tt: np.ndarray) -> np.ndarray:
+        return interpolant(tt) * (s if np.ndim(tt) else system.scale)
+
+    return BVPResult(
+        success=bool(sol.success), status=int(sol.status), message=str(sol.message),
+        t=sol.x, y=sol.y * s, parameters=params, interpolant=unscaled, niter=int(sol.niter),
+        n_nodes=int(sol.x.size), max_residual=float(residuals.max()) if residuals.size else 0.0,
+        max_residual_time=float(0.5 * (sol.x[worst] + sol.x[worst + 1])) if sol.x.size > 1 else 0.0,
+        bc_residual=float(np.max(np.abs(bc_value))), tol=tol, seconds=seconds,
+        counts=system.counts)
+
+
+def rate_scale(problem: OptimalControlProblem, t: np.ndarray, y: np.ndarray,
+               floor: float = 1e-3) -> np.ndarray:
+    """Per-component scale for :func:`solve_canonical`: the larger of max |y_i| and max |dy_i/dt|
+    along a solution, and at least ``floor`` times the largest scale of its half (states or
+    costates), so that a component that stays zero is not held to zero absolutely."""
+    rhs = CanonicalSystem(problem)._rhs(y)
+    size = np.maximum(np.abs(y).max(axis=1), np.abs(rhs).max(axis=1))
+    nx = problem.n_state
+    for half in (slice(0, nx), slice(nx, 2 * nx)):
+        size[half] = np.maximum(size[half], floor * max(size[half].max(), 1e-12))
+    return size

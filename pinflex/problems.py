@@ -1,0 +1,415 @@
+r"""Optimal-control problems of a flexible arm: point to point (the paper's example 1).
+
+State x = [theta, phi, dtheta, dphi] (2n), duration T, running cost (MODEL.md section 5)
+
+.. math::  \Omega = w_\phi \delta^2 + w_\tau |\tau|^2 + w_v |\dot\theta|^2,
+           \qquad \delta = \textstyle\sum_j \phi_j .
+
+The paper's control is u = ddtheta, with ddphi = R1(x, u) and tau = R2(x, u) affine in u and
+u -> tau invertible. pinflex minimises the Hamiltonian over tau instead, which is the same
+problem (a change of control variable) but turns a torque bound into a plain box:
+with g = B_u^-T (lambda_dtheta + A^T lambda_dphi), where B_u = dR2/du and A = dR1/du,
+
+.. math::  H = w_\tau |\tau|^2 + g^T \tau + \dots \quad\Rightarrow\quad
+           \tau^* = -g / (2 w_\tau) \;\text{(clipped to the bound, if any)},\quad
+           u^* = B_u^{-1} (\tau^* - R2(x, 0)),
+
+and, at fixed tau, dH/dx = dOmega/dx + [0, 0, lambda_theta, lambda_phi] + R1_x^T lambda_dphi
+- R2_x^T g (R1_x, R2_x from :meth:`FlexibleArm.acceleration_control_derivatives_batch` at u*).
+
+Ends are rest states; each end's position is given either in joint space (:class:`Joints`) or
+as a tip position (:class:`Tip`). At a tip end with redundancy, the joint angles are free on
+the self-motion manifold, and transversality (paper Eq. 25-27) says lambda_theta lies in the row
+space of zeta = d sigma/d theta: pinflex writes it lambda_theta = zeta^T nu with the Z
+multipliers nu as unknown parameters of the BVP. Per end that is N + 2M rest conditions, Z tip
+conditions and N transversality conditions with Z unknowns: N + 2M + N = 2n net, 4n in all.
+
+A tip position at a singular pose (the paper's start (1.4, 0), the stretched arm) has a single
+inverse kinematics solution, theta = (atan2(y, x), 0, ..., 0): there the joint angles are not
+free at all, rank zeta < Z makes the multiplier form degenerate, and pinflex fixes the end in
+joint space instead (:attr:`PointToPoint.start` says so).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .arm import FlexibleArm, load_paper_arm
+from .errors import InputError
+from .pmp import OptimalControlProblem
+
+__all__ = [
+    "PAPER_WEIGHTS",
+    "Joints",
+    "PointToPoint",
+    "ResolvedEnd",
+    "Tip",
+    "Weights",
+    "inverse_kinematics",
+    "paper_case",
+]
+
+
+@dataclass(frozen=True)
+class Tip:
+    """An end given by the rigid tip's position sigma(theta) in the base XY plane (m)."""
+
+    x: float
+    y: float
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.array([self.x, self.y], dtype=float)
+
+
+@dataclass(frozen=True)
+class Joints:
+    """An end given by the joint angles (rad)."""
+
+    angles: tuple[float, ...]
+
+    def __init__(self, *angles: float) -> None:
+        if len(angles) == 1 and np.ndim(angles[0]) == 1:
+            angles = tuple(angles[0])
+        object.__setattr__(self, "angles", tuple(float(a) for a in angles))
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Weights of the running cost: w_phi (1/m^2), w_tau (1/(N m)^2), w_v (s^2/rad^2)."""
+
+    w_phi: float
+    w_tau: float
+    w_v: float
+
+    def __post_init__(self) -> None:
+        for name in ("w_phi", "w_tau", "w_v"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0.0):
+                raise InputError(f"weight {name} must be a finite number >= 0, got {value!r}")
+        if self.w_tau <= 0.0:
+            raise InputError("w_tau must be > 0: it keeps the Hamiltonian strictly convex in the "
+                             "control")
+
+
+@dataclass(frozen=True)
+class ResolvedEnd:
+    """An end as the problem uses it: ``kind`` 'joints' or 'tip', the joint angles (given, or
+    the inverse kinematics used as initial guess), the tip target, and a note for the user."""
+
+    kind: str
+    theta: np.ndarray
+    position: np.ndarray
+    note: str
+
+
+def inverse_kinematics(arm: FlexibleArm, position: np.ndarray, reference: np.ndarray,
+                       iterations: int = 200, tol: float = 1e-12) -> np.ndarray | None:
+    """Joint angles theta with sigma(theta) = position, near ``reference``; None if none found.
+
+    Projected Newton steps: theta += zeta^+ (p - sigma) + (I - zeta^+ zeta)(reference - theta)
+    / 2, which converges to a solution on the self-motion manifold close to the reference.
+    """
+    theta = np.array(reference, dtype=float)
+    data = arm.create_data()
+    for _ in range(iterations):
+        error = position - arm.rigid_tip(theta, data)
+        zeta = arm.tip_jacobian(theta, data)
+        pinv = np.linalg.pinv(zeta, rcond=1e-10)
+        step = pinv @ error
+        null = (np.eye(arm.n_joints) - pinv @ zeta) @ (reference - theta)
+        theta = theta + np.clip(step, -0.5, 0.5) + 0.5 * null
+        if np.linalg.norm(error) < tol and np.linalg.norm(null) < 1e-9:
+            break
+    if np.linalg.norm(position - arm.rigid_tip(theta, data)) > 1e-10:
+        return None
+    return theta
+
+
+class PointToPoint(OptimalControlProblem):
+    """Rest-to-rest motion of ``arm`` from ``start`` to ``goal`` in ``duration`` s.
+
+    Parameters
+    ----------
+    arm : FlexibleArm
+    start, goal : Tip or Joints
+    duration : float, s
+    weights : Weights
+    goal_angles : (N,) array, optional
+        The inverse-kinematics solution used for the initial guess at a tip goal (pins the
+        branch the solver starts from); by default the one nearest the start.
+    torque_limit : float or (N,) array, optional
+        Enforce |tau_i| <= limit exactly (a saturated minimiser of H). ``torque_smoothing`` > 0
+        replaces the saturation by a smooth one of that width (N m), for continuation.
+    """
+
+    def __init__(self, arm: FlexibleArm, start: Tip | Joints, goal: Tip | Joints,
+                 duration: float = 3.0, weights: Weights | None = None,
+                 goal_angles: np.ndarray | None = None,
+                 torque_limit: float | np.ndarray | None = None,
+                 torque_smoothing: float = 0.0) -> None:
+        if not isinstance(arm, FlexibleArm):
+            raise InputError(f"arm must be a FlexibleArm, got {type(arm).__name__}")
+        if not (isinstance(duration, int | float) and np.isfinite(duration) and duration > 0):
+            raise InputError(f"duration must be a positive number of seconds, got {duration!r}")
+        self.arm = arm
+        self.duration = float(duration)
+        self.weights = weights if weights is not None else Weights(1.0, 1.0, 1.0)
+        if not isinstance(self.weights, Weights):
+            raise InputError("weights must be a pinflex.Weights")
+        self.n_state = arm.nx
+        self.n_control = arm.n_joints
+        self.start_target, self.goal_target = start, goal
+        self.start = self._resolve(start, "start", np.zeros(arm.n_joints))
+        reference = self.start.theta if goal_angles is None else arm._vector(
+            goal_angles, arm.n_joints, "goal_angles")
+        self.goal = self._resolve(goal, "goal", reference)
+        self.n_parameters = 2 * sum(end.kind == "tip" for end in (self.start, self.goal))
+        self.torque_limit = None if torque_limit is None else self._limit(torque_limit,
+                                                                          "torque_limit")
+        if not (np.isfinite(torque_smoothing) and torque_smoothing >= 0.0):
+            raise InputError(f"torque_smoothing must be >= 0, got {torque_smoothing!r}")
+        self.torque_smoothing = float(torque_smoothing)
+        self._data = arm.create_data()
+
+    # ------------------------------------------------------------------ set-up
+    def _limit(self, value: float | np.ndarray, name: str) -> np.ndarray:
+        limit = np.broadcast_to(np.asarray(value, dtype=float), (self.arm.n_joints,)).copy()
+        if not np.all(np.isfinite(limit) & (limit > 0)):
+            raise InputError(f"{name} must be positive, got {value!r}")
+        return limit
+
+    def _resolve(self, end: Tip | Joints, name: str, reference: np.ndarray) -> ResolvedEnd:
+        arm = self.arm
+        if isinstance(end, Joints):
+            theta = arm._vector(np.array(end.angles), arm.n_joints, f"{name} joint angles")
+            return ResolvedEnd("joints", theta, arm.rigid_tip(theta), "joint angles given")
+        if not isinstance(end, Tip):
+            raise InputError(f"{name} must be a pinflex.Tip or pinflex.Joints, got {end!r}")
+        position = end.position
+        if not np.all(np.isfinite(position)):
+            raise InputError(f"{name} tip position must be finite, got {tuple(position)}")
+        reach = float(np.linalg.norm(arm.rigid_tip(np.zeros(arm.n_joints))))
+        distance = float(np.linalg.norm(position))
+        if distance > reach * (1.0 + 1e-12):
+            raise InputError(f"{name} tip position {tuple(position)} is out of reach: "
+                             f"{distance:.4g} m from the base, the arm reaches {reach:.4g} m")
+        if abs(distance - reach) <= 1e-9 * reach:
+            theta = np.zeros(arm.n_joints)
+            theta[0] = np.arctan2(position[1], position[0])
+            return ResolvedEnd("joints", theta, position,
+                               "stretched (singular) pose: its only inverse kinematics, fixed")
+        theta = inverse_kinematics(arm, position, reference)
+        if theta is None:
+            raise InputError(f"{name} tip position {tuple(position)} is not reachable by the "
+                             "arm's inverse kinematics")
+        if np.linalg.svd(arm.tip_jacobian(theta), compute_uv=False)[-1] < 1e-8:
+            return ResolvedEnd("joints", theta, position,
+                               "singular pose: joint angles fixed at its inverse kinematics")
+        if arm.n_joints == 2:
+            return ResolvedEnd("joints", theta, position,
+                               "no redundancy: joint angles from inverse kinematics")
+        return ResolvedEnd("tip", theta, position, "tip position; joint angles free "
+                           "(transversality)")
+
+    def branch_label(self, goal_angles: np.ndarray | None = None) -> str:
+        """The inverse-kinematics branch of goal angles (by default the guess's): the signs of
+        theta_2..theta_N, e.g. '+-' for the 3-link arm."""
+        theta = self.goal.theta if goal_angles is None else goal_angles
+        return "".join("+" if angle >= 0.0 else "-" for angle in theta[1:])
+
+    def branch_problems(self) -> list[PointToPoint]:
+        """This problem and, at a redundant tip goal, one copy per other elbow sign pattern of
+        the goal's inverse kinematics, each starting from that solution."""
+        if self.goal.kind != "tip":
+            return [self]
+        problems, labels = [self], {self.branch_label()}
+        for signs in itertools.product((1.0, -1.0), repeat=self.arm.n_joints - 1):
+            reference = np.concatenate([[self.start.theta[0]], 0.8 * np.array(signs)])
+            theta = inverse_kinematics(self.arm, self.goal.position, reference)
+            if theta is None:
+                continue
+            candidate = self.with_goal_angles(theta)
+            if candidate.goal.kind == "tip" and candidate.branch_label() not in labels:
+                labels.add(candidate.branch_label())
+                problems.append(candidate)
+        return problems
+
+    def with_weights(self, weights: Weights) -> PointToPoint:
+        """The same problem with other weights (continuation)."""
+        return self._copy(weights=weights)
+
+    def with_torque_smoothing(self, smoothing: float) -> PointToPoint:
+        return self._copy(torque_smoothing=smoothing)
+
+    def with_goal_angles(self, goal_angles: np.ndarray) -> PointToPoint:
+        return self._copy(goal_angles=goal_angles)
+
+    def _copy(self, **changes) -> PointToPoint:
+        arguments = dict(arm=self.arm, start=self.start_target, goal=self.goal_target,
+                         duration=self.duration, weights=self.weights,
+                         goal_angles=self.goal.theta, torque_limit=self.torque_limit,
+                         torque_smoothing=self.torque_smoothing)
+        arguments.update(changes)
+        return PointToPoint(**arguments)
+
+    def to_dict(self) -> dict:
+        """A plain description (JSON) from which :meth:`from_dict` rebuilds the problem."""
+        def end(target: Tip | Joints) -> dict:
+            if isinstance(target, Tip):
+                return {"tip": [target.x, target.y]}
+            return {"joints": list(target.angles)}
+
+        arm = self.arm
+        return {"kind": "point_to_point",
+                "arm": {"urdf": str(Path(arm.source).resolve()), "n_modes": arm.n_modes,
+                        "damping_ratio": arm.beam.damping_ratio, "gravity": arm.gravity.tolist()},
+                "start": end(self.start_target), "goal": end(self.goal_target),
+                "duration": self.duration, "weights": vars(self.weights).copy(),
+                "goal_angles": self.goal.theta.tolist(),
+                "torque_limit": None if self.torque_limit is None else self.torque_limit.tolist(),
+                "torque_smoothing": self.torque_smoothing}
+
+    @classmethod
+    def from_dict(cls, description: dict) -> PointToPoint:
+        def end(value: dict) -> Tip | Joints:
+            if "tip" in value:
+                return Tip(*value["tip"])
+            return Joints(*value["joints"])
+
+        arm_info = description["arm"]
+        arm = FlexibleArm.from_urdf(arm_info["urdf"], n_modes=arm_info["n_modes"],
+                                    damping_ratio=arm_info["damping_ratio"],
+                                    gravity=tuple(arm_info["gravity"]))
+        return cls(arm, end(description["start"]), end(description["goal"]),
+                   description["duration"], Weights(**description["weights"]),
+                   goal_angles=np.array(description["goal_angles"]),
+                   torque_limit=description["torque_limit"],
+                   torque_smoothing=description["torque_smoothing"])
+
+    def describe(self) -> str:
+        w = self.weights
+        limit = "" if self.torque_limit is None else f", |tau| <= {self.torque_limit.tolist()} N m"
+        return (f"point to point in {self.duration:g} s, weights w_phi={w.w_phi:g}, "
+                f"w_tau={w.w_tau:g}, w_v={w.w_v:g}{limit}; start {self.start.position.round(4)} "
+                f"({self.start.note}), goal {self.goal.position.round(4)} ({self.goal.note})")
+
+    # ------------------------------------------------------------------ the canonical system
+    def _split(self, x: np.ndarray) -> tuple[np.ndarray, ...]:
+        nj, nq = self.arm.n_joints, self.arm.nq
+        return x[:, :nj], x[:, nj:nq], x[:, nq:nq + nj], x[:, nq + nj:]
+
+    def _torque(self, unconstrained: np.ndarray) -> np.ndarray:
+        """tau* from -g / (2 w_tau): itself, or saturated (smoothly when torque_smoothing > 0)."""
+        if self.torque_limit is None:
+            return unconstrained
+        limit = self.torque_limit
+        if self.torque_smoothing == 0.0:
+            return np.clip(unconstrained, -limit, limit)
+        eps = self.torque_smoothing
+        # s - eps softplus((s - L)/eps) + eps softplus((-s - L)/eps): -> clip as eps -> 0
+        return (unconstrained - eps * np.logaddexp(0.0, (unconstrained - limit) / eps)
+                + eps * np.logaddexp(0.0, (-unconstrained - limit) / eps))
+
+    def canonical(self, x: np.ndarray, costate: np.ndarray):
+        arm, w = self.arm, self.weights
+        nj, nq = arm.n_joints, arm.nq
+        _, phi, dtheta, _ = self._split(x)
+        lam_theta, lam_phi, lam_dtheta, lam_dphi = self._split(costate)
+
+        # R1, R2 are affine in u: their slopes and offsets at u = 0.
+        _, tau0, slope_phi, slope_tau = arm.acceleration_control_affine_batch(x, self._data)
+        rhs = lam_dtheta + np.einsum("kmj,km->kj", slope_phi, lam_dphi)
+        # B_u is symmetric (a Schur complement of B), so B_u^-T = B_u^-1
+        g = np.linalg.solve(slope_tau, rhs[..., None])[..., 0]
+        tau = self._torque(-g / (2.0 * w.w_tau))
+        u = np.linalg.solve(slope_tau, (tau - tau0)[..., None])[..., 0]
+
+        at_u = arm.acceleration_control_derivatives_batch(x, u, self._data)
+        f = np.concatenate([x[:, nq:], u, at_u.ddphi], axis=1)
+        delta = phi.sum(axis=1)
+        h_x = (np.einsum("kmi,km->ki", at_u.ddphi_dx, lam_dphi)
+               - np.einsum("kji,kj->ki", at_u.tau_dx, g))
+        h_x[:, nj:nq] += 2.0 * w.w_phi * delta[:, None]
+        h_x[:, nq:nq + nj] += 2.0 * w.w_v * dtheta + lam_theta
+        h_x[:, nq + nj:] += lam_phi
+        running = (w.w_phi * delta**2 + w.w_tau * np.sum(tau**2, axis=1)
+                   + w.w_v * np.sum(dtheta**2, axis=1))
+        return u, f, h_x, running
+
+    def hamiltonian_at(self, x: np.ndarray, u: np.ndarray, costate: np.ndarray) -> np.ndarray:
+        """H(x, u, lambda) = Omega + lambda^T f for any joint accelerations u, (m,): straight
+        from R1 and R2, independent of the minimisation in :meth:`canonical`."""
+        ddphi, tau = self.arm.acceleration_control_batch(x, u, self._data)
+        f = np.concatenate([x[:, self.arm.nq:], u, ddphi], axis=1)
+        running = sum(self.cost_terms(x, tau).values())
+        return running + np.sum(costate * f, axis=1)
+
+    def cost_terms(self, x: np.ndarray, tau: np.ndarray) -> dict[str, np.ndarray]:
+        """The running cost's three terms along a trajectory, each (m,)."""
+        w = self.weights
+        _, phi, dtheta, _ = self._split(x)
+        return {"deflection": w.w_phi * phi.sum(axis=1) ** 2,
+                "torque": w.w_tau * np.sum(tau**2, axis=1),
+                "speed": w.w_v * np.sum(dtheta**2, axis=1)}
+
+    def boundary_residual(self, x0, costate0, x1, costate1, parameters):
+        residuals = []
+        offset = 0
+        for end, x, costate in ((self.start, x0, costate0), (self.goal, x1, costate1)):
+            nj = self.arm.n_joints
+            residuals.append(x[nj:])                                    # at rest, undeformed
+            theta = x[:nj]
+            if end.kind == "joints":
+                residuals.append(theta - end.theta)
+            else:
+                nu = parameters[offset:offset + 2]
+                offset += 2
+                residuals.append(self.arm.rigid_tip(theta, self._data) - end.position)
+                residuals.append(costate[:nj] - self.arm.tip_jacobian(theta, self._data).T @ nu)
+        return np.concatenate(residuals)
+
+    # ------------------------------------------------------------------ initial guess
+    def initial_guess(self, n_nodes: int = 101) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, y, p): quintic rest-to-rest joint interpolation between the ends' angles, no
+        deflection, zero costates and multipliers."""
+        t = np.linspace(0.0, self.duration, n_nodes)
+        s = t / self.duration
+        blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+        rate = (30 * s**2 - 60 * s**3 + 30 * s**4) / self.duration
+        change = self.goal.theta - self.start.theta
+        nj, nq = self.arm.n_joints, self.arm.nq
+        y = np.zeros((2 * self.n_state, n_nodes))
+        y[:nj] = self.start.theta[:, None] + change[:, None] * blend
+        y[nq:nq + nj] = change[:, None] * rate
+        return t, y, np.zeros(self.n_parameters)
+
+
+# ---------------------------------------------------------------------------------------------
+# The paper's cases
+# ---------------------------------------------------------------------------------------------
+
+#: Weights of the paper's cases 1-4 (MODEL.md section 5). The paper gives numbers only for
+#: case 4; for 1-3 the dominant term is chosen to carry most of J (see docs/results.md).
+PAPER_WEIGHTS = {
+    1: Weights(w_phi=1e3, w_tau=1.0, w_v=1e-3),
+    2: Weights(w_phi=1.0, w_tau=100.0, w_v=0.01),
+    3: Weights(w_phi=1.0, w_tau=1.0, w_v=100.0),
+    4: Weights(w_phi=50.0, w_tau=1.0, w_v=50.0),
+}
+
+PAPER_START, PAPER_GOAL, PAPER_DURATION = Tip(1.4, 0.0), Tip(1.27, 0.1), 3.0
+
+
+def paper_case(k: int, arm: FlexibleArm | None = None) -> PointToPoint:
+    """The paper's problem for case k (1-4: point to point, MODEL.md section 5)."""
+    if k in (5, 6, 7, 8):
+        raise InputError(f"paper case {k} is the path problem (example 2), not implemented yet")
+    if k not in PAPER_WEIGHTS:
+        raise InputError(f"the paper has cases 1 to 8, got {k!r}")
+    return PointToPoint(arm or load_paper_arm(), PAPER_START, PAPER_GOAL, PAPER_DURATION,
+                        PAPER_WEIGHTS[k])

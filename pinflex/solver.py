@@ -1,0 +1,202 @@
+"""``pinflex.solve``: from a problem to a converged solution, without a hand-made guess.
+
+The strategy, all automatic:
+
+1. **Branches.** At a redundant tip goal the joint angles are free on the goal's self-motion
+   manifold, and different starting points on it lead to different local optima. pinflex seeds
+   one initial guess per elbow sign pattern of the goal's inverse kinematics (plus the solution
+   nearest the start), solves each at a coarse tolerance and keeps the cheapest; the solution
+   says which branch it is (signs of theta_2..theta_N at the goal). Pass ``branches=False`` to
+   keep the problem's own (``goal_angles``) branch.
+2. **Coarse solve with continuation.** From the default guess (quintic joint interpolation, no
+   deflection, zero costates), solve_bvp at ``coarse_tol``. If that fails, homotopy in the
+   weights: solve with the large weights capped at 100 w_tau, then walk them geometrically to
+   their targets, each step warm-started from the last, halving the step on failure.
+3. **Refinement.** From the coarse solution, solve again at ``tol`` in variables scaled by each
+   component's size (:func:`pinflex.pmp.rate_scale`), which lets solve_bvp refine the mesh
+   where the solution needs it and hold every component to the same relative accuracy.
+
+A solve that does not converge returns a :class:`Solution` with ``converged = False`` and the
+diagnostics (solve_bvp's message, the largest residual and where, the continuation step reached),
+and warns with :class:`pinflex.ConvergenceWarning`.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+
+from .errors import ConvergenceWarning, InputError
+from .pmp import BVPResult, rate_scale, solve_canonical
+from .problems import PointToPoint, Weights
+from .solution import Solution
+
+__all__ = ["solve"]
+
+Progress = Callable[[str], None]
+
+
+def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
+          coarse_tol: float = 1e-2, max_nodes: int = 50000, coarse_max_nodes: int = 1500,
+          progress: Progress | None = None) -> Solution:
+    """Solve ``problem`` by Pontryagin's principle; see the module docstring for the strategy.
+
+    ``coarse_max_nodes`` bounds the coarse stage's mesh: a coarse solve that needs more is
+    diverging, and giving up early is what keeps a failed branch or continuation step cheap.
+    """
+    if not isinstance(problem, PointToPoint):
+        raise InputError(f"solve() takes a pinflex problem, got {type(problem).__name__}")
+    if not (0.0 < tol < 1.0 and 0.0 < coarse_tol < 1.0):
+        raise InputError(f"tolerances must lie in (0, 1), got tol={tol!r}, coarse_tol={coarse_tol!r}")
+    say = progress or (lambda message: None)
+    start = time.perf_counter()
+    candidates = problem.branch_problems() if branches else [problem]
+    trials, best = [], None
+    nj = problem.arm.n_joints
+    for candidate in candidates:
+        seed = candidate.branch_label()
+        say(f"guess on branch {seed}: coarse solve (tol {coarse_tol:g})")
+        result, steps = _coarse_solve(candidate, coarse_tol, coarse_max_nodes, say)
+        cost = _cost(candidate, result) if result.success else None
+        final = result.y[:nj, -1]
+        label = candidate.branch_label(final)
+        trials.append({"seed_branch": seed, "branch": label, "converged": result.success,
+                       "cost": cost, "final_joint_angles": final.tolist(),
+                       "continuation": steps, "result": result.describe()})
+        say(f"guess on branch {seed}: " + (f"J = {cost:.6g}, ends on branch {label} at "
+                                            f"{np.round(final, 3).tolist()}"
+                                            if result.success else "failed"))
+        if result.success and (best is None or cost < best[2]):
+            best = (candidate, result, cost)
+    diagnostics = {"branches": trials, "tol": tol, "coarse_tol": coarse_tol}
+    if best is None:
+        candidate, result = candidates[0], None
+        failed = _failed_result(trials)
+        diagnostics["seconds"] = time.perf_counter() - start
+        return _failure(candidate, failed, diagnostics, "no branch converged at the coarse "
+                        "tolerance")
+    candidate, coarse, _ = best
+    say(f"best: guess on branch {candidate.branch_label()}; refining to tol {tol:g}")
+    fine = solve_canonical(candidate, coarse.t, coarse.y, coarse.parameters, tol=tol,
+                           max_nodes=max_nodes, scale=rate_scale(candidate, coarse.t, coarse.y))
+    diagnostics["refinement"] = _stage(fine)
+    diagnostics["seconds"] = time.perf_counter() - start
+    say(f"done in {diagnostics['seconds']:.1f} s: {fine.describe()}")
+    if not fine.success:
+        return _failure(candidate, fine, diagnostics, "the refinement to tol did not converge")
+    return _solution(candidate, fine, True, diagnostics)
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def _coarse_solve(problem: PointToPoint, tol: float, max_nodes: int,
+                  say: Progress) -> tuple[BVPResult, list[dict]]:
+    t, y, p = problem.initial_guess()
+    direct = solve_canonical(problem, t, y, p, tol=tol, max_nodes=max_nodes)
+    steps = [{"weights": vars(problem.weights).copy(), "converged": direct.success}]
+    if direct.success:
+        return direct, steps
+    target = problem.weights
+    cap = 100.0 * target.w_tau
+    easy = replace(target, w_phi=min(target.w_phi, cap), w_v=min(target.w_v, cap))
+    if easy == target:
+        return direct, steps
+    say(f"  continuation from w_phi={easy.w_phi:g}, w_v={easy.w_v:g}")
+    current = solve_canonical(problem.with_weights(easy), t, y, p, tol=tol, max_nodes=max_nodes)
+    steps.append({"weights": vars(easy).copy(), "converged": current.success})
+    if not current.success:
+        return current, steps
+    s, step = 0.0, 0.25
+    while s < 1.0:
+        trial = min(1.0, s + step)
+        weights = _between(easy, target, trial)
+        step_problem = problem.with_weights(weights)
+        attempt = solve_canonical(step_problem, current.t, current.y, current.parameters,
+                                  tol=tol, max_nodes=max_nodes,
+                                  scale=rate_scale(step_problem, current.t, current.y))
+        steps.append({"weights": vars(weights).copy(), "converged": attempt.success,
+                      "homotopy": trial})
+        if attempt.success:
+            current, s, step = attempt, trial, min(1.0, 1.5 * step)
+            say(f"  continuation {100 * s:.0f} %: w_phi={weights.w_phi:.4g}, "
+                f"w_v={weights.w_v:.4g}")
+        else:
+            step /= 2.0
+            if step < 1.0 / 64.0:
+                attempt.message += f" (continuation stopped at homotopy {s:.3f})"
+                return attempt, steps
+    return current, steps
+
+
+def _between(a: Weights, b: Weights, s: float) -> Weights:
+    """Weights a^(1-s) b^s (geometric), or linear where one of the two is zero."""
+    def mix(x: float, y: float) -> float:
+        if x > 0.0 and y > 0.0:
+            return float(np.exp((1.0 - s) * np.log(x) + s * np.log(y)))
+        return (1.0 - s) * x + s * y
+
+    return Weights(mix(a.w_phi, b.w_phi), mix(a.w_tau, b.w_tau), mix(a.w_v, b.w_v))
+
+
+def _cost(problem: PointToPoint, result: BVPResult) -> float:
+    t = np.linspace(0.0, problem.duration, 1201)
+    y = result.interpolant(t)
+    nx = problem.n_state
+    _, _, _, running = problem.canonical(y[:nx].T, y[nx:].T)
+    return float(np.trapezoid(running, t))
+
+
+def _stage(result: BVPResult) -> dict:
+    counts = result.counts
+    return {"success": result.success, "message": result.message, "niter": result.niter,
+            "n_nodes": result.n_nodes, "max_residual": result.max_residual,
+            "max_residual_time": result.max_residual_time, "bc_residual": result.bc_residual,
+            "seconds": result.seconds, "rhs_calls": counts.rhs, "rhs_nodes": counts.rhs_nodes,
+            "jacobian_calls": counts.jacobian, "jacobian_nodes": counts.jacobian_nodes,
+            "seconds_rhs": counts.seconds_rhs, "seconds_jacobian": counts.seconds_jacobian,
+            "summary": result.describe()}
+
+
+def _sample_times(problem: PointToPoint, mesh: np.ndarray) -> np.ndarray:
+    """The mesh joined with a uniform grid, without the near-duplicates that the union of two
+    grids holds (they would wreck Simpson's weights)."""
+    times = np.union1d(mesh, np.linspace(0.0, problem.duration, 601))
+    keep = np.concatenate([[True], np.diff(times) > 1e-9 * problem.duration])
+    keep[-1] = True
+    times = times[keep]
+    if times.size > 2 and times[-1] - times[-2] <= 1e-9 * problem.duration:
+        times = np.delete(times, -2)
+    return times
+
+
+def _solution(problem: PointToPoint, result: BVPResult, converged: bool,
+              diagnostics: dict) -> Solution:
+    t = _sample_times(problem, result.t)
+    y = result.interpolant(t)
+    nx = problem.n_state
+    return Solution(problem, t, y[:nx].T.copy(), y[nx:].T.copy(), result.parameters,
+                    converged=converged, branch=problem.branch_label(y[:problem.arm.n_joints, -1]),
+                    diagnostics=diagnostics)
+
+
+def _failed_result(trials: list[dict]) -> str:
+    return "; ".join(f"branch {trial['branch']}: {trial['result']}" for trial in trials)
+
+
+def _failure(problem: PointToPoint, result: BVPResult | str, diagnostics: dict,
+             reason: str) -> Solution:
+    detail = result if isinstance(result, str) else result.describe()
+    diagnostics["failure"] = f"{reason}: {detail}"
+    warnings.warn(f"pinflex.solve did not converge: {reason}: {detail}", ConvergenceWarning,
+                  stacklevel=3)
+    if isinstance(result, str):
+        t, y, p = problem.initial_guess()
+        nx = problem.n_state
+        return Solution(problem, t, y[:nx].T.copy(), y[nx:].T.copy(), p, converged=False,
+                        branch=problem.branch_label(), diagnostics=diagnostics)
+    return _solution(problem, result, False, diagnostics)

@@ -1,0 +1,115 @@
+"""The generic indirect layer on problems with a closed-form answer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from pinflex.pmp import CanonicalSystem, OptimalControlProblem, solve_canonical
+
+
+class DoubleIntegrator(OptimalControlProblem):
+    """min int u^2 dt, s'' = u, rest to rest from s = 0 to s = distance in time T."""
+
+    n_state, n_control = 2, 1
+
+    def __init__(self, distance: float = 1.0, duration: float = 1.0) -> None:
+        self.distance, self.duration = distance, duration
+
+    def canonical(self, x, costate):
+        u = -0.5 * costate[:, 1:2]                     # dH/du = 2 u + lambda_v = 0
+        f = np.column_stack([x[:, 1], u[:, 0]])
+        h_x = np.column_stack([np.zeros(len(x)), costate[:, 0]])
+        return u, f, h_x, u[:, 0] ** 2
+
+    def boundary_residual(self, x0, costate0, x1, costate1, parameters):
+        return np.array([x0[0], x0[1], x1[0] - self.distance, x1[1]])
+
+
+class ScalarLQ(OptimalControlProblem):
+    """min int q x^2 + r u^2, x' = a x + b u, x(0) = x0, x(T) free (lambda(T) = 0)."""
+
+    n_state, n_control = 1, 1
+
+    def __init__(self, a=0.5, b=1.0, q=2.0, r=0.5, x0=1.0, duration=2.0):
+        self.a, self.b, self.q, self.r, self.x0, self.duration = a, b, q, r, x0, duration
+
+    def canonical(self, x, costate):
+        u = -self.b * costate / (2.0 * self.r)
+        f = self.a * x + self.b * u
+        return u, f, 2.0 * self.q * x + self.a * costate, (self.q * x**2 + self.r * u**2)[:, 0]
+
+    def boundary_residual(self, x0, costate0, x1, costate1, parameters):
+        return np.array([x0[0] - self.x0, costate1[0]])
+
+
+class FreeEndDoubleIntegrator(DoubleIntegrator):
+    """The goal position on a line s = c + p (p free): its multiplier is an unknown parameter."""
+
+    n_parameters = 1
+
+    def boundary_residual(self, x0, costate0, x1, costate1, parameters):
+        # end constraint s(T) - distance = 0 written through a multiplier: lambda_s(T) = nu,
+        # plus the constraint itself and the rest condition; one equation more than n.
+        return np.array([x0[0], x0[1], x1[0] - self.distance, x1[1],
+                         costate1[0] - parameters[0]])
+
+
+def test_minimum_effort_rest_to_rest_is_a_cubic():
+    problem = DoubleIntegrator(distance=1.0, duration=1.0)
+    t = np.linspace(0.0, 1.0, 11)
+    result = solve_canonical(problem, t, np.zeros((4, t.size)), tol=1e-8)
+    assert result.success, result.describe()
+    tt = np.linspace(0, 1, 101)
+    y = result.interpolant(tt)
+    np.testing.assert_allclose(y[0], 3 * tt**2 - 2 * tt**3, atol=1e-9)
+    u = problem.optimal_control(y[:2].T, y[2:].T)[:, 0]
+    np.testing.assert_allclose(u, 6 - 12 * tt, atol=1e-8)          # linear control
+    np.testing.assert_allclose(problem.hamiltonian(y[:2].T, y[2:].T), -36.0, rtol=1e-8)
+
+
+def test_unknown_parameter_of_the_boundary_conditions():
+    problem = FreeEndDoubleIntegrator(distance=2.0, duration=1.0)
+    t = np.linspace(0.0, 1.0, 11)
+    result = solve_canonical(problem, t, np.zeros((4, t.size)), parameters=np.zeros(1), tol=1e-8)
+    assert result.success, result.describe()
+    # lambda_s is constant = -24 d / T^3 for the cubic of distance d
+    assert result.parameters[0] == pytest.approx(-48.0, rel=1e-8)
+
+
+def test_scalar_lq_costate_is_the_riccati_solution():
+    problem = ScalarLQ()
+    a, b, q, r, duration = problem.a, problem.b, problem.q, problem.r, problem.duration
+    riccati = solve_ivp(lambda t, p: -2 * a * p - q + b**2 / r * p**2, (duration, 0.0), [0.0],
+                        dense_output=True, rtol=1e-12, atol=1e-14)
+    t = np.linspace(0.0, duration, 21)
+    result = solve_canonical(problem, t, np.zeros((2, t.size)), tol=1e-9)
+    assert result.success, result.describe()
+    tt = np.linspace(0.0, duration, 4001)
+    x, costate = result.interpolant(tt)
+    p = riccati.sol(tt)[0]
+    np.testing.assert_allclose(costate, 2.0 * p * x, atol=1e-7)
+    # optimal cost P(0) x0^2 against the trapezoid of the running cost
+    u = problem.optimal_control(x[:, None], costate[:, None])[:, 0]
+    cost = np.trapezoid(q * x**2 + r * u**2, tt)
+    assert cost == pytest.approx(p[0] * problem.x0**2, rel=1e-6)
+
+
+def test_vectorised_jacobian_matches_a_column_by_column_difference():
+    problem = ScalarLQ()
+    system = CanonicalSystem(problem)
+    rng = np.random.default_rng(1)
+    y = rng.normal(size=(2, 7))
+    jacobian = system.fun_jac(None, y)
+    analytic = np.array([[problem.a, -problem.b**2 / (2 * problem.r)],
+                         [-2 * problem.q, -problem.a]])
+    np.testing.assert_allclose(jacobian, np.repeat(analytic[:, :, None], 7, axis=2), atol=1e-6)
+
+
+def test_failure_is_reported_with_diagnostics():
+    problem = ScalarLQ(duration=6.0)
+    t = np.linspace(0.0, 6.0, 3)
+    result = solve_canonical(problem, t, np.zeros((2, t.size)), tol=1e-12, max_nodes=5)
+    assert not result.success
+    assert "FAILED" in result.describe() and "nodes" in result.describe()

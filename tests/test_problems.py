@@ -1,0 +1,150 @@
+"""The point-to-point problem and the solver, on the paper's arm with one mode (fast)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import pinflex
+from pinflex import InputError, Joints, PointToPoint, Tip, Weights
+
+GOAL = Tip(1.27, 0.1)
+
+
+@pytest.fixture(scope="module")
+def one_mode_arm() -> pinflex.FlexibleArm:
+    return pinflex.load_paper_arm(n_modes=1)
+
+
+@pytest.fixture(scope="module")
+def problem(one_mode_arm) -> PointToPoint:
+    return PointToPoint(one_mode_arm, Tip(1.4, 0.0), GOAL, 3.0, Weights(50.0, 1.0, 50.0))
+
+
+@pytest.fixture(scope="module")
+def solution(problem) -> pinflex.Solution:
+    return pinflex.solve(problem, tol=1e-4, branches=False)
+
+
+def test_stretched_start_is_fixed_in_joint_space_and_the_goal_is_free(problem):
+    assert problem.start.kind == "joints"
+    np.testing.assert_array_equal(problem.start.theta, np.zeros(3))
+    assert problem.goal.kind == "tip" and problem.n_parameters == 2
+    # 4n boundary conditions for 4n unknowns, plus the 2 multipliers
+    residual = problem.boundary_residual(np.zeros(8), np.zeros(8), np.zeros(8), np.zeros(8),
+                                         np.zeros(2))
+    assert residual.size == 2 * problem.n_state + problem.n_parameters
+
+
+def test_solution_meets_the_boundary_conditions(solution, problem):
+    assert solution.converged, solution.diagnostics
+    x0, x1 = solution.x[0], solution.x[-1]
+    np.testing.assert_allclose(x0, 0.0, atol=1e-8)                     # stretched, at rest
+    np.testing.assert_allclose(x1[3:], 0.0, atol=1e-8)                 # at rest, undeformed
+    np.testing.assert_allclose(solution.rigid_tip[-1], GOAL.position, atol=1e-8)
+
+
+def test_transversality_puts_the_final_joint_costate_in_the_row_space_of_zeta(solution,
+                                                                             one_mode_arm):
+    theta, lam_theta = solution.x[-1, :3], solution.costate[-1, :3]
+    zeta = one_mode_arm.tip_jacobian(theta)
+    null = np.eye(3) - np.linalg.pinv(zeta) @ zeta
+    assert np.linalg.norm(null @ lam_theta) < 1e-8 * np.linalg.norm(lam_theta)
+
+
+def test_control_minimises_the_hamiltonian_at_every_node(solution, problem):
+    x, costate, u = solution.x[::7], solution.costate[::7], solution.u[::7]
+    h0 = problem.hamiltonian_at(x, u, costate)
+    for j in range(3):
+        step = np.zeros_like(u)
+        step[:, j] = 1e-3
+        plus, minus = (problem.hamiltonian_at(x, u + s, costate) for s in (step, -step))
+        gradient = (plus - minus) / 2e-3
+        curvature = (plus - 2 * h0 + minus) / 1e-6
+        # dH/du = 0 relative to the curvature (H is quadratic in u), and a minimum
+        assert np.max(np.abs(gradient) / (curvature * 1e-3 + 1e-12)) < 1e-3
+        assert np.all(curvature > 0)
+
+
+def test_hamiltonian_is_constant(solution):
+    assert solution.hamiltonian_variation < 1e-4
+
+
+def test_cost_is_its_terms_and_the_deflection_peaks_early_and_late(solution):
+    assert solution.cost == pytest.approx(sum(solution.cost_terms.values()), rel=1e-9)
+    first, second = solution.deflection_peaks()
+    assert 0.0 < first < 0.3 and 2.7 < second < 3.0
+
+
+def test_halving_the_tolerance_changes_the_cost_by_less_than_1e_4(problem, solution):
+    finer = pinflex.solve(problem, tol=5e-5, branches=False)
+    assert finer.converged
+    assert abs(finer.cost - solution.cost) < 1e-4 * solution.cost
+
+
+def test_save_and_load_give_the_same_solution(solution, tmp_path):
+    path = solution.save(tmp_path / "case")
+    loaded = pinflex.load_solution(path)
+    np.testing.assert_array_equal(loaded.x, solution.x)
+    np.testing.assert_allclose(loaded.tau, solution.tau, rtol=1e-12, atol=1e-15)
+    assert loaded.cost == pytest.approx(solution.cost, rel=1e-12)
+    assert loaded.metrics()["max_deflection_mm"] == solution.metrics()["max_deflection_mm"]
+    assert loaded.converged and loaded.branch == solution.branch
+    assert loaded.problem.weights == solution.problem.weights
+
+
+def test_joint_space_ends_need_no_multipliers(one_mode_arm):
+    problem = PointToPoint(one_mode_arm, Joints(0.0, 0.0, 0.0), Joints(-0.5, 0.2, 0.7), 2.0,
+                           Weights(1e3, 1.0, 1.0))
+    assert problem.n_parameters == 0
+    solution = pinflex.solve(problem, tol=1e-4)
+    assert solution.converged
+    np.testing.assert_allclose(solution.x[-1, :3], [-0.5, 0.2, 0.7], atol=1e-8)
+    assert solution.hamiltonian_variation < 1e-4
+
+
+def test_a_failed_solve_says_so(problem):
+    with pytest.warns(pinflex.ConvergenceWarning, match="did not converge"):
+        failed = pinflex.solve(problem, tol=1e-4, branches=False, coarse_max_nodes=120,
+                               max_nodes=150)
+    assert not failed.converged
+    assert "NOT CONVERGED" in failed.summary()
+    assert "max relative residual" in failed.diagnostics["failure"]
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda arm: PointToPoint(arm, Tip(1.4, 0.0), Tip(1.6, 0.0)), "out of reach"),
+    (lambda arm: PointToPoint(arm, Tip(1.4, 0.0), GOAL, weights=Weights(1.0, 0.0, 1.0)),
+     "w_tau must be > 0"),
+    (lambda arm: PointToPoint(arm, Tip(1.4, 0.0), GOAL, duration=-3.0), "duration"),
+    (lambda arm: PointToPoint(arm, Tip(1.4, 0.0), Joints(0.1, 0.2)), r"shape \(3,\)"),
+    (lambda arm: PointToPoint(arm, (1.4, 0.0), GOAL), "pinflex.Tip or pinflex.Joints"),
+    (lambda arm: Weights(-1.0, 1.0, 1.0), "w_phi"),
+])
+def test_bad_problems_are_refused(one_mode_arm, make, match):
+    with pytest.raises(InputError, match=match):
+        make(one_mode_arm)
+
+
+def test_paper_cases_are_defined():
+    for k in (1, 2, 3, 4):
+        case = pinflex.paper_case(k)
+        assert case.duration == 3.0 and case.weights == pinflex.problems.PAPER_WEIGHTS[k]
+        assert case.start.kind == "joints" and case.goal.kind == "tip"
+    assert pinflex.paper_case(4).weights == Weights(50.0, 1.0, 50.0)
+    with pytest.raises(InputError, match="path problem"):
+        pinflex.paper_case(6)
+    with pytest.raises(InputError, match="cases 1 to 8"):
+        pinflex.paper_case(9)
+
+
+def test_branch_candidates_cover_the_elbow_patterns(problem):
+    labels = [candidate.branch_label() for candidate in problem.branch_problems()]
+    assert len(labels) == len(set(labels)) >= 2
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for candidate in problem.branch_problems():
+            np.testing.assert_allclose(problem.arm.rigid_tip(candidate.goal.theta),
+                                       GOAL.position, atol=1e-10)
