@@ -246,6 +246,10 @@ class PointToPoint(OptimalControlProblem):
     def with_torque_smoothing(self, smoothing: float) -> PointToPoint:
         return self._copy(torque_smoothing=smoothing)
 
+    def with_torque_limit(self, limit: float | np.ndarray | None,
+                          smoothing: float = 0.0) -> PointToPoint:
+        return self._copy(torque_limit=limit, torque_smoothing=smoothing)
+
     def with_goal_angles(self, goal_angles: np.ndarray) -> PointToPoint:
         return self._copy(goal_angles=goal_angles)
 

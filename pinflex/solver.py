@@ -54,7 +54,9 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
         raise InputError(f"tolerances must lie in (0, 1), got tol={tol!r}, coarse_tol={coarse_tol!r}")
     say = progress or (lambda message: None)
     start = time.perf_counter()
-    candidates = problem.branch_problems() if branches else [problem]
+    limit = problem.torque_limit
+    base = problem if limit is None else problem.with_torque_limit(None)
+    candidates = base.branch_problems() if branches else [base]
     trials, best = [], None
     nj = problem.arm.n_joints
     for candidate in candidates:
@@ -80,6 +82,14 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
         return _failure(candidate, failed, diagnostics, "no branch converged at the coarse "
                         "tolerance")
     candidate, coarse, _ = best
+    if limit is not None:
+        candidate, coarse, steps = _saturation_continuation(
+            candidate.with_torque_limit(limit), coarse, coarse_tol, coarse_max_nodes, say)
+        diagnostics["torque_limit_continuation"] = steps
+        if not coarse.success:
+            diagnostics["seconds"] = time.perf_counter() - start
+            return _failure(candidate, coarse, diagnostics, "the torque-limit continuation "
+                            "did not converge")
     say(f"best: guess on branch {candidate.branch_label()}; refining to tol {tol:g}")
     fine = solve_canonical(candidate, coarse.t, coarse.y, coarse.parameters, tol=tol,
                            max_nodes=max_nodes, scale=rate_scale(candidate, coarse.t, coarse.y))
@@ -131,6 +141,61 @@ def _coarse_solve(problem: PointToPoint, tol: float, max_nodes: int,
                 attempt.message += f" (continuation stopped at homotopy {s:.3f})"
                 return attempt, steps
     return current, steps
+
+
+def _saturation_continuation(problem: PointToPoint, start: BVPResult, tol: float,
+                             max_nodes: int, say: Progress
+                             ) -> tuple[PointToPoint, BVPResult, list[dict]]:
+    """From the unconstrained solution to |tau_i| <= limit_i, in two walks, each step
+    warm-started and retried half-way on failure:
+
+    1. the limit itself, from just under the unconstrained peak torques down to its target
+       (geometrically), with a smoothed saturation of width 0.1 of the current limit;
+    2. the width, from 0.1 of the limit down to 0: the true saturation.
+
+    If the last steps fail, the last smoothed solution stands (its torques are still strictly
+    within the limit) and the diagnostics say so."""
+    target = problem.torque_limit
+    peak = _peak_torque(problem.with_torque_limit(None), start)
+    initial = np.maximum(target, 0.9 * peak)
+    path = [(1.0, 0.1)] if np.allclose(initial, target) else [(0.0, 0.1), (1.0, 0.1)]
+    path += [(1.0, width) for width in (0.03, 0.01, 0.003, 0.001, 0.0)]
+
+    def problem_at(s: float, width: float) -> PointToPoint:
+        limit = np.exp((1.0 - s) * np.log(initial) + s * np.log(target))
+        return problem.with_torque_limit(limit, smoothing=width * float(np.max(limit)))
+
+    current, current_problem, steps, done, reached = start, None, [], 0, (None, None)
+    while done < len(path):
+        trial = problem_at(*path[done])
+        attempt = solve_canonical(trial, current.t, current.y, current.parameters, tol=tol,
+                                  max_nodes=max_nodes, scale=rate_scale(trial, current.t, current.y))
+        steps.append({"limit": trial.torque_limit.tolist(), "smoothing": trial.torque_smoothing,
+                      "converged": attempt.success})
+        if attempt.success:
+            current, current_problem, reached = attempt, trial, path[done]
+            done += 1
+            say(f"  torque limit {np.round(trial.torque_limit, 4).tolist()} N m, smoothing "
+                f"{trial.torque_smoothing:.2g}: converged")
+            continue
+        if len(steps) > 40:
+            break
+        (s0, w0), (s1, w1) = reached if reached[0] is not None else (0.0, 0.1), path[done]
+        if abs(s1 - s0) < 1e-3 and abs(w1 - w0) < 1e-4:
+            break
+        middle = (0.5 * (s0 + s1), np.sqrt(w0 * w1) if w0 and w1 else 0.5 * (w0 + w1))
+        path.insert(done, middle)
+    if current_problem is None:
+        return problem_at(*path[0]), attempt, steps
+    return current_problem, current, steps
+
+
+def _peak_torque(problem: PointToPoint, result: BVPResult) -> np.ndarray:
+    nx = problem.n_state
+    x, costate = result.y[:nx].T, result.y[nx:].T
+    u, *_ = problem.canonical(x, costate)
+    _, tau = problem.arm.acceleration_control_batch(x, u)
+    return np.max(np.abs(tau), axis=0)
 
 
 def _between(a: Weights, b: Weights, s: float) -> Weights:

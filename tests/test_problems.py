@@ -148,3 +148,17 @@ def test_branch_candidates_cover_the_elbow_patterns(problem):
         for candidate in problem.branch_problems():
             np.testing.assert_allclose(problem.arm.rigid_tip(candidate.goal.theta),
                                        GOAL.position, atol=1e-10)
+
+
+def test_hard_torque_limit_is_met_with_the_true_saturation(one_mode_arm):
+    """|tau_i| <= 0.5 N m where the unconstrained optimum peaks at 1.8 N m: the continuation
+    walks the limit down and the saturation's smoothing to zero."""
+    limited = PointToPoint(one_mode_arm, Tip(1.4, 0.0), GOAL, 3.0, Weights(50.0, 1.0, 50.0),
+                           torque_limit=0.5)
+    solution = pinflex.solve(limited, tol=1e-4, branches=False)
+    assert solution.converged, solution.diagnostics
+    assert solution.problem.torque_smoothing == 0.0                  # the true saturation
+    assert np.all(solution.max_torque <= 0.5 + 1e-6)
+    assert np.any(solution.max_torque >= 0.5 - 1e-6)                 # the bound is active
+    assert solution.hamiltonian_variation < 1e-4
+    np.testing.assert_allclose(solution.rigid_tip[-1], GOAL.position, atol=1e-8)
