@@ -145,13 +145,22 @@ class PointToPoint(OptimalControlProblem):
     torque_limit : float or (N,) array, optional
         Enforce |tau_i| <= limit exactly (a saturated minimiser of H). ``torque_smoothing`` > 0
         replaces the saturation by a smooth one of that width (N m), for continuation.
+    speed_limit : float or (N,) array, optional
+        Keep |dtheta_i| < limit by a logarithmic barrier mu sum_i -log(1 - (dtheta_i/v_i)^2)
+        added to the running cost (``speed_barrier`` = mu); :func:`pinflex.solve` walks mu down.
+        Beyond 0.995 of the limit the barrier continues as its quadratic Taylor expansion, so
+        that a Newton iterate outside the limit stays finite, and beyond the limit a penalty
+        ``speed_penalty`` (|dtheta_i|/v_i - 1)^2 that does not shrink with mu keeps the
+        solutions of the continuation from settling outside.
     """
 
     def __init__(self, arm: FlexibleArm, start: Tip | Joints, goal: Tip | Joints,
                  duration: float = 3.0, weights: Weights | None = None,
                  goal_angles: np.ndarray | None = None,
                  torque_limit: float | np.ndarray | None = None,
-                 torque_smoothing: float = 0.0) -> None:
+                 torque_smoothing: float = 0.0,
+                 speed_limit: float | np.ndarray | None = None,
+                 speed_barrier: float = 1e-3, speed_penalty: float = 1e3) -> None:
         if not isinstance(arm, FlexibleArm):
             raise InputError(f"arm must be a FlexibleArm, got {type(arm).__name__}")
         if not (isinstance(duration, int | float) and np.isfinite(duration) and duration > 0):
@@ -174,6 +183,13 @@ class PointToPoint(OptimalControlProblem):
         if not (np.isfinite(torque_smoothing) and torque_smoothing >= 0.0):
             raise InputError(f"torque_smoothing must be >= 0, got {torque_smoothing!r}")
         self.torque_smoothing = float(torque_smoothing)
+        self.speed_limit = None if speed_limit is None else self._limit(speed_limit, "speed_limit")
+        if not (np.isfinite(speed_barrier) and speed_barrier > 0.0):
+            raise InputError(f"speed_barrier must be > 0, got {speed_barrier!r}")
+        self.speed_barrier = float(speed_barrier)
+        if not (np.isfinite(speed_penalty) and speed_penalty >= 0.0):
+            raise InputError(f"speed_penalty must be >= 0, got {speed_penalty!r}")
+        self.speed_penalty = float(speed_penalty)
         self._data = arm.create_data()
 
     # ------------------------------------------------------------------ set-up
@@ -250,6 +266,13 @@ class PointToPoint(OptimalControlProblem):
                           smoothing: float = 0.0) -> PointToPoint:
         return self._copy(torque_limit=limit, torque_smoothing=smoothing)
 
+    def with_speed_limit(self, limit: float | np.ndarray | None, barrier: float = 1e-3,
+                         penalty: float = 1e3) -> PointToPoint:
+        return self._copy(speed_limit=limit, speed_barrier=barrier, speed_penalty=penalty)
+
+    def without_limits(self) -> PointToPoint:
+        return self._copy(torque_limit=None, speed_limit=None)
+
     def with_goal_angles(self, goal_angles: np.ndarray) -> PointToPoint:
         return self._copy(goal_angles=goal_angles)
 
@@ -257,7 +280,8 @@ class PointToPoint(OptimalControlProblem):
         arguments = dict(arm=self.arm, start=self.start_target, goal=self.goal_target,
                          duration=self.duration, weights=self.weights,
                          goal_angles=self.goal.theta, torque_limit=self.torque_limit,
-                         torque_smoothing=self.torque_smoothing)
+                         torque_smoothing=self.torque_smoothing, speed_limit=self.speed_limit,
+                         speed_barrier=self.speed_barrier, speed_penalty=self.speed_penalty)
         arguments.update(changes)
         return PointToPoint(**arguments)
 
@@ -276,7 +300,9 @@ class PointToPoint(OptimalControlProblem):
                 "duration": self.duration, "weights": vars(self.weights).copy(),
                 "goal_angles": self.goal.theta.tolist(),
                 "torque_limit": None if self.torque_limit is None else self.torque_limit.tolist(),
-                "torque_smoothing": self.torque_smoothing}
+                "torque_smoothing": self.torque_smoothing,
+                "speed_limit": None if self.speed_limit is None else self.speed_limit.tolist(),
+                "speed_barrier": self.speed_barrier, "speed_penalty": self.speed_penalty}
 
     @classmethod
     def from_dict(cls, description: dict) -> PointToPoint:
@@ -293,11 +319,16 @@ class PointToPoint(OptimalControlProblem):
                    description["duration"], Weights(**description["weights"]),
                    goal_angles=np.array(description["goal_angles"]),
                    torque_limit=description["torque_limit"],
-                   torque_smoothing=description["torque_smoothing"])
+                   torque_smoothing=description["torque_smoothing"],
+                   speed_limit=description.get("speed_limit"),
+                   speed_barrier=description.get("speed_barrier", 1e-3),
+                   speed_penalty=description.get("speed_penalty", 1e3))
 
     def describe(self) -> str:
         w = self.weights
         limit = "" if self.torque_limit is None else f", |tau| <= {self.torque_limit.tolist()} N m"
+        if self.speed_limit is not None:
+            limit += f", |dtheta| < {self.speed_limit.tolist()} rad/s"
         return (f"point to point in {self.duration:g} s, weights w_phi={w.w_phi:g}, "
                 f"w_tau={w.w_tau:g}, w_v={w.w_v:g}{limit}; start {self.start.position.round(4)} "
                 f"({self.start.note}), goal {self.goal.position.round(4)} ({self.goal.note})")
@@ -343,7 +374,33 @@ class PointToPoint(OptimalControlProblem):
         h_x[:, nq + nj:] += lam_phi
         running = (w.w_phi * delta**2 + w.w_tau * np.sum(tau**2, axis=1)
                    + w.w_v * np.sum(dtheta**2, axis=1))
+        if self.speed_limit is not None:
+            barrier, slope = self._speed_barrier(dtheta)
+            running += barrier.sum(axis=1)
+            h_x[:, nq:nq + nj] += slope
         return u, f, h_x, running
+
+    _BARRIER_EDGE = 0.995
+
+    def _speed_barrier(self, dtheta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """mu b(dtheta/v) and its derivative in dtheta, b(s) = -log(1 - s^2), continued past
+        |s| = 0.995 by its second-order Taylor expansion."""
+        v, mu, edge = self.speed_limit, self.speed_barrier, self._BARRIER_EDGE
+        s = dtheta / v
+        a = np.abs(s)
+        inside = a < edge
+        safe = np.where(inside, s, 0.0)
+        value = -np.log1p(-safe**2)
+        slope = 2.0 * safe / (1.0 - safe**2)
+        b0, b1 = -np.log1p(-edge**2), 2.0 * edge / (1.0 - edge**2)
+        b2 = 2.0 * (1.0 + edge**2) / (1.0 - edge**2) ** 2
+        excess = a - edge
+        value = np.where(inside, value, b0 + b1 * excess + 0.5 * b2 * excess**2)
+        slope = np.where(inside, slope, np.sign(s) * (b1 + b2 * excess))
+        outside = np.maximum(a - 1.0, 0.0)
+        rho = self.speed_penalty
+        return (mu * value + rho * outside**2,
+                (mu * slope + 2.0 * rho * np.sign(s) * outside) / v)
 
     def hamiltonian_at(self, x: np.ndarray, u: np.ndarray, costate: np.ndarray) -> np.ndarray:
         """H(x, u, lambda) = Omega + lambda^T f for any joint accelerations u, (m,): straight
@@ -357,9 +414,12 @@ class PointToPoint(OptimalControlProblem):
         """The running cost's three terms along a trajectory, each (m,)."""
         w = self.weights
         _, phi, dtheta, _ = self._split(x)
-        return {"deflection": w.w_phi * phi.sum(axis=1) ** 2,
-                "torque": w.w_tau * np.sum(tau**2, axis=1),
-                "speed": w.w_v * np.sum(dtheta**2, axis=1)}
+        terms = {"deflection": w.w_phi * phi.sum(axis=1) ** 2,
+                 "torque": w.w_tau * np.sum(tau**2, axis=1),
+                 "speed": w.w_v * np.sum(dtheta**2, axis=1)}
+        if self.speed_limit is not None:
+            terms["speed_barrier"] = self._speed_barrier(dtheta)[0].sum(axis=1)
+        return terms
 
     def boundary_residual(self, x0, costate0, x1, costate1, parameters):
         residuals = []

@@ -54,8 +54,8 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
         raise InputError(f"tolerances must lie in (0, 1), got tol={tol!r}, coarse_tol={coarse_tol!r}")
     say = progress or (lambda message: None)
     start = time.perf_counter()
-    limit = problem.torque_limit
-    base = problem if limit is None else problem.with_torque_limit(None)
+    limited = problem.torque_limit is not None or problem.speed_limit is not None
+    base = problem.without_limits() if limited else problem
     candidates = base.branch_problems() if branches else [base]
     trials, best = [], None
     nj = problem.arm.n_joints
@@ -82,13 +82,15 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
         return _failure(candidate, failed, diagnostics, "no branch converged at the coarse "
                         "tolerance")
     candidate, coarse, _ = best
-    if limit is not None:
-        candidate, coarse, steps = _saturation_continuation(
-            candidate.with_torque_limit(limit), coarse, coarse_tol, coarse_max_nodes, say)
-        diagnostics["torque_limit_continuation"] = steps
+    if limited:
+        target = candidate.with_torque_limit(problem.torque_limit).with_speed_limit(
+            problem.speed_limit)
+        candidate, coarse, steps = _limit_continuation(target, coarse, coarse_tol,
+                                                       coarse_max_nodes, say)
+        diagnostics["limit_continuation"] = steps
         if not coarse.success:
             diagnostics["seconds"] = time.perf_counter() - start
-            return _failure(candidate, coarse, diagnostics, "the torque-limit continuation "
+            return _failure(candidate, coarse, diagnostics, "the continuation to the limits "
                             "did not converge")
     say(f"best: guess on branch {candidate.branch_label()}; refining to tol {tol:g}")
     fine = solve_canonical(candidate, coarse.t, coarse.y, coarse.parameters, tol=tol,
@@ -143,59 +145,85 @@ def _coarse_solve(problem: PointToPoint, tol: float, max_nodes: int,
     return current, steps
 
 
-def _saturation_continuation(problem: PointToPoint, start: BVPResult, tol: float,
-                             max_nodes: int, say: Progress
-                             ) -> tuple[PointToPoint, BVPResult, list[dict]]:
-    """From the unconstrained solution to |tau_i| <= limit_i, in two walks, each step
+_WIDTHS = (0.1, 0.03, 0.01, 0.003, 0.001, 0.0)      # torque saturation width / limit
+_BARRIERS = (1.0, 0.3, 0.1, 0.03, 0.01, 0.003)      # speed barrier weight / its first value
+
+
+def _limit_continuation(problem: PointToPoint, start: BVPResult, tol: float,
+                        max_nodes: int, say: Progress
+                        ) -> tuple[PointToPoint, BVPResult, list[dict]]:
+    """From the unconstrained solution to the problem's limits, in two walks, each step
     warm-started and retried half-way on failure:
 
-    1. the limit itself, from just under the unconstrained peak torques down to its target
-       (geometrically), with a smoothed saturation of width 0.1 of the current limit;
-    2. the width, from 0.1 of the limit down to 0: the true saturation.
+    1. the limits themselves, from just beyond the unconstrained peaks (torque, speed) down to
+       their targets, geometrically, with a smoothed torque saturation 0.1 of the limit wide
+       and the speed barrier at its first weight, 1 % of the mean cost rate per joint;
+    2. the sharpening: the saturation's width down to 0 (the true saturation), the barrier's
+       weight down to 0.3 % of its first value (the penalty beyond the speed limit stays at
+       1e6 times the barrier's first weight).
 
-    If the last steps fail, the last smoothed solution stands (its torques are still strictly
-    within the limit) and the diagnostics say so."""
-    target = problem.torque_limit
-    peak = _peak_torque(problem.with_torque_limit(None), start)
-    initial = np.maximum(target, 0.9 * peak)
-    path = [(1.0, 0.1)] if np.allclose(initial, target) else [(0.0, 0.1), (1.0, 0.1)]
-    path += [(1.0, width) for width in (0.03, 0.01, 0.003, 0.001, 0.0)]
+    If the last steps fail, the last converged one stands (its torques and speeds are still
+    within the limits) and the diagnostics say so."""
+    free = problem.without_limits()
+    torque_peak, speed_peak = _peaks(free, start)
+    torque_target, speed_target = problem.torque_limit, problem.speed_limit
+    torque_start = None if torque_target is None else np.maximum(torque_target, 1.1 * torque_peak)
+    speed_start = None if speed_target is None else np.maximum(speed_target, 1.1 * speed_peak)
+    mu0 = 0.01 * abs(_cost(free, start)) / problem.duration / problem.arm.n_joints
 
-    def problem_at(s: float, width: float) -> PointToPoint:
-        limit = np.exp((1.0 - s) * np.log(initial) + s * np.log(target))
-        return problem.with_torque_limit(limit, smoothing=width * float(np.max(limit)))
+    def walk(a: np.ndarray | None, b: np.ndarray | None, s: float) -> np.ndarray | None:
+        return None if a is None else np.exp((1.0 - s) * np.log(a) + s * np.log(b))
 
-    current, current_problem, steps, done, reached = start, None, [], 0, (None, None)
+    def level(values: tuple[float, ...], k: float) -> float:
+        low, high = int(np.floor(k)), int(np.ceil(k))
+        a, b = values[low], values[high]
+        if a > 0 and b > 0:
+            return float(np.exp(np.log(a) + (k - low) * (np.log(b) - np.log(a))))
+        return a + (k - low) * (b - a)
+
+    def problem_at(s: float, k: float) -> PointToPoint:
+        torque, speed = walk(torque_start, torque_target, s), walk(speed_start, speed_target, s)
+        candidate = problem.with_torque_limit(
+            torque, smoothing=0.0 if torque is None else level(_WIDTHS, k) * float(np.max(torque)))
+        return candidate if speed is None else candidate.with_speed_limit(
+            speed, barrier=mu0 * level(_BARRIERS, k), penalty=1e6 * mu0)
+
+    path = [(0.0, 0.0), (1.0, 0.0)] + [(1.0, float(k)) for k in range(1, len(_WIDTHS))]
+    current, current_problem, steps, done, reached, attempt = start, None, [], 0, None, start
     while done < len(path):
         trial = problem_at(*path[done])
         attempt = solve_canonical(trial, current.t, current.y, current.parameters, tol=tol,
                                   max_nodes=max_nodes, scale=rate_scale(trial, current.t, current.y))
-        steps.append({"limit": trial.torque_limit.tolist(), "smoothing": trial.torque_smoothing,
+        steps.append({"walk": path[done][0], "sharpening": path[done][1],
+                      "torque_limit": None if trial.torque_limit is None
+                      else trial.torque_limit.tolist(), "torque_smoothing": trial.torque_smoothing,
+                      "speed_limit": None if trial.speed_limit is None
+                      else trial.speed_limit.tolist(), "speed_barrier": trial.speed_barrier,
                       "converged": attempt.success})
         if attempt.success:
             current, current_problem, reached = attempt, trial, path[done]
             done += 1
-            say(f"  torque limit {np.round(trial.torque_limit, 4).tolist()} N m, smoothing "
-                f"{trial.torque_smoothing:.2g}: converged")
+            say(f"  limits: walk {path[done - 1][0]:.2f}, sharpening {path[done - 1][1]:.2f} "
+                "converged")
             continue
-        if len(steps) > 40:
+        if len(steps) > 40 or (reached is None and done > 0):
             break
-        (s0, w0), (s1, w1) = reached if reached[0] is not None else (0.0, 0.1), path[done]
-        if abs(s1 - s0) < 1e-3 and abs(w1 - w0) < 1e-4:
+        (s0, k0), (s1, k1) = reached or (0.0, 0.0), path[done]
+        if abs(s1 - s0) < 1e-3 and abs(k1 - k0) < 1e-2:
             break
-        middle = (0.5 * (s0 + s1), np.sqrt(w0 * w1) if w0 and w1 else 0.5 * (w0 + w1))
-        path.insert(done, middle)
+        path.insert(done, (0.5 * (s0 + s1), 0.5 * (k0 + k1)))
     if current_problem is None:
         return problem_at(*path[0]), attempt, steps
     return current_problem, current, steps
 
 
-def _peak_torque(problem: PointToPoint, result: BVPResult) -> np.ndarray:
-    nx = problem.n_state
+def _peaks(problem: PointToPoint, result: BVPResult) -> tuple[np.ndarray, np.ndarray]:
+    """Peak |tau_i| and |dtheta_i| along a BVP solution."""
+    nx, nj, nq = problem.n_state, problem.arm.n_joints, problem.arm.nq
     x, costate = result.y[:nx].T, result.y[nx:].T
     u, *_ = problem.canonical(x, costate)
     _, tau = problem.arm.acceleration_control_batch(x, u)
-    return np.max(np.abs(tau), axis=0)
+    return np.max(np.abs(tau), axis=0), np.max(np.abs(x[:, nq:nq + nj]), axis=0)
 
 
 def _between(a: Weights, b: Weights, s: float) -> Weights:

@@ -41,7 +41,7 @@ def main() -> None:
         print(f"  coarse: guess {trial['seed_branch']} -> {trial['branch']}: {trial['result']}")
     fine = solution.diagnostics["refinement"]
     print(f"  refinement: {fine['summary']}")
-    print(f"  refinement: {fine['niter']} Newton iterations (solve_bvp's count), "
+    print(f"  refinement: {fine['niter']} solve_bvp iterations (mesh refinements), "
           f"{fine['n_nodes']} nodes, RHS {fine['rhs_calls']} calls / {fine['rhs_nodes']} node "
           f"evaluations ({fine['seconds_rhs']:.2f} s), Jacobian {fine['jacobian_calls']} calls / "
           f"{fine['jacobian_nodes']} node evaluations ({fine['seconds_jacobian']:.2f} s)")

@@ -10,6 +10,11 @@ import pytest
 import pinflex
 from pinflex import InputError, Joints, PointToPoint, Tip, Weights
 
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(3)
+
 GOAL = Tip(1.27, 0.1)
 
 
@@ -162,3 +167,35 @@ def test_hard_torque_limit_is_met_with_the_true_saturation(one_mode_arm):
     assert np.any(solution.max_torque >= 0.5 - 1e-6)                 # the bound is active
     assert solution.hamiltonian_variation < 1e-4
     np.testing.assert_allclose(solution.rigid_tip[-1], GOAL.position, atol=1e-8)
+
+
+
+@pytest.mark.parametrize("limits", [{}, {"speed_limit": 0.4}, {"torque_limit": 0.05}])
+def test_costate_equation_is_the_gradient_of_the_minimised_hamiltonian(one_mode_arm, rng,
+                                                                       limits):
+    """dlambda/dt = -dH/dx: by the envelope theorem the x-gradient of H(x, u*(x, lambda),
+    lambda) is the canonical system's dH/dx, barrier and the true saturation included (a
+    smoothed saturation minimises H plus a torque-only term, which the envelope would see)."""
+    problem = PointToPoint(one_mode_arm, Tip(1.4, 0.0), GOAL, 3.0, Weights(50.0, 1.0, 50.0),
+                           **limits)
+    x = np.concatenate([rng.uniform(-0.5, 0.5, 3), [0.003], rng.normal(0, 0.2, 3), [0.02]])
+    costate = rng.normal(0.0, 0.05, 8)
+    _, _, h_x, _ = problem.canonical(x[None], costate[None])
+    numeric = np.array([(problem.hamiltonian((x + e)[None], costate[None])
+                         - problem.hamiltonian((x - e)[None], costate[None]))[0] / (2 * 1e-6)
+                        for e in 1e-6 * np.eye(8)])
+    np.testing.assert_allclose(h_x[0], numeric, rtol=1e-5, atol=1e-7 * np.abs(numeric).max())
+
+
+@pytest.mark.slow
+def test_paper_case_1_within_both_limits(one_mode_arm):
+    """Case 1 breaks the 0.5 rad/s speed limit and the 0.06 N m torque limit unconstrained; with
+    both as hard limits it keeps them (torque exactly, speed to the barrier's tolerance)."""
+    problem = PointToPoint(one_mode_arm, Tip(1.4, 0.0), GOAL, 3.0,
+                           pinflex.problems.PAPER_WEIGHTS[1], torque_limit=0.06, speed_limit=0.5)
+    solution = pinflex.solve(problem, tol=1e-4, branches=False)
+    assert solution.converged, solution.diagnostics
+    assert np.all(solution.max_torque <= 0.06 + 1e-6)
+    assert np.all(solution.max_speed <= 0.5 + 1e-4)
+    assert solution.problem.torque_smoothing == 0.0
+    assert solution.hamiltonian_variation < 1e-4
