@@ -76,11 +76,9 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
             best = (candidate, result, cost)
     diagnostics = {"branches": trials, "tol": tol, "coarse_tol": coarse_tol}
     if best is None:
-        candidate, result = candidates[0], None
-        failed = _failed_result(trials)
         diagnostics["seconds"] = time.perf_counter() - start
-        return _failure(candidate, failed, diagnostics, "no branch converged at the coarse "
-                        "tolerance")
+        return _failure(candidates[0], _failed_result(trials), diagnostics,
+                        "no branch converged at the coarse tolerance")
     candidate, coarse, _ = best
     if limited:
         target = candidate.with_torque_limit(problem.torque_limit).with_speed_limit(
