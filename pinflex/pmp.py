@@ -57,6 +57,10 @@ class OptimalControlProblem(ABC):
                           costate1: np.ndarray, parameters: np.ndarray) -> np.ndarray:
         """The 2 n_x + n_p boundary conditions psi = 0, (2 n_x + n_p,)."""
 
+    #: Optional: ``costate_jacobian(x, costate)`` -> d rhs / d costate (m, 2 n_x, n_x), when a
+    #: problem can give it exactly; the state columns are then the only ones differenced.
+    costate_jacobian = None
+
     def optimal_control(self, x: np.ndarray, costate: np.ndarray) -> np.ndarray:
         """u* along a trajectory, (m, n_u)."""
         return self.canonical(x, costate)[0]
@@ -112,17 +116,27 @@ class CanonicalSystem:
         return out
 
     def fun_jac(self, t: np.ndarray, y: np.ndarray, p: np.ndarray | None = None):
-        """d rhs / dy, (n, n, m), by forward differences, all n perturbations in one call."""
+        """d rhs / dy, (n, n, m): forward differences, all perturbations in one batched call;
+        the costate columns exactly instead when the problem has ``costate_jacobian``."""
         start = time.perf_counter()
         n, m = y.shape
-        steps = self.relative_step * np.maximum(1.0, np.abs(y))        # (n, m)
-        perturbed = np.repeat(y[:, None, :], n + 1, axis=1)           # (n, n + 1, m)
-        index = np.arange(n)
+        exact = self.problem.costate_jacobian
+        columns = n // 2 if exact is not None else n                  # differenced columns
+        steps = self.relative_step * np.maximum(1.0, np.abs(y[:columns]))
+        perturbed = np.repeat(y[:, None, :], columns + 1, axis=1)     # (n, columns + 1, m)
+        index = np.arange(columns)
         perturbed[index, index + 1, :] += steps
-        values = self._rhs(perturbed.reshape(n, -1)).reshape(n, n + 1, m)
-        jacobian = (values[:, 1:, :] - values[:, :1, :]) / steps[None, :, :]
+        values = self._rhs(perturbed.reshape(n, -1)).reshape(n, columns + 1, m)
+        jacobian = np.empty((n, n, m))
+        jacobian[:, :columns] = (values[:, 1:, :] - values[:, :1, :]) / steps[None, :, :]
+        if exact is not None:
+            nx, scale = n // 2, self.scale
+            unscaled = y * scale[:, None]
+            costate_columns = exact(unscaled[:nx].T, unscaled[nx:].T)   # (m, n, nx)
+            jacobian[:, nx:] = (np.transpose(costate_columns, (1, 2, 0))
+                                * scale[None, nx:, None] / scale[:, None, None])
         self.counts.jacobian += 1
-        self.counts.jacobian_nodes += m * (n + 1)
+        self.counts.jacobian_nodes += m * (columns + 1)
         self.counts.seconds_jacobian += time.perf_counter() - start
         if self.problem.n_parameters:
             return jacobian, np.zeros((n, self.problem.n_parameters, m))

@@ -380,6 +380,66 @@ class PointToPoint(OptimalControlProblem):
             h_x[:, nq:nq + nj] += slope
         return u, f, h_x, running
 
+    def costate_jacobian(self, x: np.ndarray, costate: np.ndarray) -> np.ndarray:
+        """d[f; -dH/dx] / d lambda at (x, lambda), (m, 2 n_x, n_x), exactly.
+
+        For fixed x the canonical right-hand side depends on lambda only through the linear g,
+        the torque law tau*(g) and u* = B_u^-1 (tau* - R2(x, 0)), and R1_x, R2_x are affine in
+        u: R_x(x, u) = R_x(x, u*) + sum_j (u - u*)_j D_j with D_j = R_x(x, u* + e_j) -
+        R_x(x, u*). So N + 1 derivative passes give the costate columns with no differencing.
+        """
+        arm, w = self.arm, self.weights
+        m, nj, nq, nx = len(x), arm.n_joints, arm.nq, self.n_state
+        _, _, lam_dtheta, lam_dphi = self._split(costate)
+        _, tau0, slope_phi, slope_tau = arm.acceleration_control_affine_batch(x, self._data)
+        inverse = np.linalg.inv(slope_tau)                                # B_u^-1 (m, N, N)
+        g = np.einsum("kij,kj->ki", inverse,
+                      lam_dtheta + np.einsum("kmj,km->kj", slope_phi, lam_dphi))
+        argument = -g / (2.0 * w.w_tau)
+        tau = self._torque(argument)
+        u = np.einsum("kij,kj->ki", inverse, tau - tau0)
+        # d g / d lambda = B_u^-1 [0 0 I A^T]
+        select = np.zeros((m, nj, nx))
+        select[:, :, nq:nq + nj] = np.eye(nj)
+        select[:, :, nq + nj:] = np.swapaxes(slope_phi, 1, 2)
+        dg = inverse @ select
+        dtau = self._torque_slope(argument)[..., None] * (-dg / (2.0 * w.w_tau))
+        du = inverse @ dtau                                               # (m, N, n_x)
+
+        base = arm.acceleration_control_derivatives_batch(x, u, self._data)
+        jacobian = np.zeros((m, 2 * nx, nx))
+        jacobian[:, nq:nq + nj] = du
+        jacobian[:, nq + nj:nx] = slope_phi @ du
+        # d(dH/dx)/d lambda
+        dh = -np.swapaxes(base.tau_dx, 1, 2) @ dg                         # -R2_x^T dg
+        dh[:, :, nq + nj:] += np.swapaxes(base.ddphi_dx, 1, 2)            # R1_x^T d lam_dphi
+        for j in range(nj):
+            shifted = u.copy()
+            shifted[:, j] += 1.0
+            other = arm.acceleration_control_derivatives_batch(x, shifted, self._data)
+            d1 = np.einsum("kmi,km->ki", other.ddphi_dx - base.ddphi_dx, lam_dphi)
+            d2 = np.einsum("kni,kn->ki", other.tau_dx - base.tau_dx, g)
+            dh += (d1 - d2)[:, :, None] * du[:, j][:, None, :]
+        dh[:, nq:nq + nj, :nj] += np.eye(nj)                             # lambda_theta
+        dh[:, nq + nj:, nj:nq] += np.eye(self.arm.n_modes)               # lambda_phi
+        jacobian[:, nx:] = -dh
+        return jacobian
+
+    def _torque_slope(self, unconstrained: np.ndarray) -> np.ndarray:
+        """d tau* / d(-g / 2 w_tau), elementwise."""
+        if self.torque_limit is None:
+            return np.ones_like(unconstrained)
+        limit = self.torque_limit
+        if self.torque_smoothing == 0.0:
+            return (np.abs(unconstrained) < limit).astype(float)
+        eps = self.torque_smoothing
+
+        def sigmoid(z: np.ndarray) -> np.ndarray:
+            return 0.5 * (1.0 + np.tanh(0.5 * z))
+
+        return (1.0 - sigmoid((unconstrained - limit) / eps)
+                - sigmoid((-unconstrained - limit) / eps))
+
     _BARRIER_EDGE = 0.995
 
     def _speed_barrier(self, dtheta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -199,3 +199,39 @@ def test_paper_case_1_within_both_limits(one_mode_arm):
     assert np.all(solution.max_speed <= 0.5 + 1e-4)
     assert solution.problem.torque_smoothing == 0.0
     assert solution.hamiltonian_variation < 1e-4
+
+
+@pytest.mark.parametrize("limits", [{}, {"torque_limit": 0.05},
+                                    {"torque_limit": 0.05, "torque_smoothing": 0.01},
+                                    {"speed_limit": 0.4}])
+def test_exact_costate_columns_of_the_jacobian_match_differences(one_mode_arm, rng, limits):
+    """d[f; -dH/dx]/d lambda from the affine structure against central differences."""
+    problem = PointToPoint(one_mode_arm, Tip(1.4, 0.0), GOAL, 3.0, Weights(50.0, 1.0, 50.0),
+                           **limits)
+    x = np.column_stack([rng.normal(0.0, 0.3, (5, 3)), rng.normal(0.0, 0.003, 5),
+                         rng.normal(0.0, 0.3, (5, 3)), rng.normal(0.0, 0.03, 5)])
+    costate = rng.normal(0.0, 0.05, (5, 8))
+    system = pinflex.pmp.CanonicalSystem(problem)
+
+    def rhs(lam: np.ndarray) -> np.ndarray:
+        return system._rhs(np.vstack([x.T, lam.T])).T               # (m, 2 n_x)
+
+    numeric = np.empty((5, 16, 8))
+    for j in range(8):
+        step = np.zeros_like(costate)
+        step[:, j] = 1e-6
+        numeric[:, :, j] = (rhs(costate + step) - rhs(costate - step)) / 2e-6
+    exact = problem.costate_jacobian(x, costate)
+    np.testing.assert_allclose(exact, numeric, atol=1e-7 * np.abs(numeric).max())
+
+
+def test_fun_jac_uses_the_exact_costate_columns(one_mode_arm, rng):
+    problem = PointToPoint(one_mode_arm, Tip(1.4, 0.0), GOAL, 3.0, Weights(50.0, 1.0, 50.0))
+    y = np.concatenate([rng.normal(0.0, 0.3, (8, 4)), rng.normal(0.0, 0.05, (8, 4))])
+    scale = np.abs(rng.normal(1.0, 0.5, 16)) + 0.1
+    system = pinflex.pmp.CanonicalSystem(problem, scale)
+    jacobian = system.fun_jac(None, y / scale[:, None])[0]
+    unscaled = problem.costate_jacobian(y[:8].T, y[8:].T)
+    np.testing.assert_allclose(jacobian[:, 8:], np.transpose(unscaled, (1, 2, 0))
+                               * scale[None, 8:, None] / scale[:, None, None], rtol=1e-12)
+    assert system.counts.jacobian_nodes == 4 * 9                 # state columns only differenced
