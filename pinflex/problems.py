@@ -130,6 +130,17 @@ def inverse_kinematics(arm: FlexibleArm, position: np.ndarray, reference: np.nda
     return theta
 
 
+@dataclass(frozen=True)
+class _Minimiser:
+    """The minimiser of H at a batch of nodes: A = dR1/du, B_u = dR2/du, g, tau*, u*."""
+
+    slope_phi: np.ndarray
+    slope_tau: np.ndarray
+    g: np.ndarray
+    tau: np.ndarray
+    u: np.ndarray
+
+
 class PointToPoint(OptimalControlProblem):
     """Rest-to-rest motion of ``arm`` from ``start`` to ``goal`` in ``duration`` s.
 
@@ -350,19 +361,24 @@ class PointToPoint(OptimalControlProblem):
         return (unconstrained - eps * np.logaddexp(0.0, (unconstrained - limit) / eps)
                 + eps * np.logaddexp(0.0, (-unconstrained - limit) / eps))
 
+    def _minimiser(self, x: np.ndarray, costate: np.ndarray) -> _Minimiser:
+        """tau* and u* at (x, lambda), with the affine terms they come from."""
+        _, tau0, slope_phi, slope_tau = self.arm.acceleration_control_affine_batch(x, self._data)
+        lam_dtheta, lam_dphi = self._split(costate)[2:]
+        rhs = lam_dtheta + np.einsum("kmj,km->kj", slope_phi, lam_dphi)
+        # B_u is symmetric (a Schur complement of B), so B_u^-T = B_u^-1
+        g = np.linalg.solve(slope_tau, rhs[..., None])[..., 0]
+        tau = self._torque(-g / (2.0 * self.weights.w_tau))
+        u = np.linalg.solve(slope_tau, (tau - tau0)[..., None])[..., 0]
+        return _Minimiser(slope_phi, slope_tau, g, tau, u)
+
     def canonical(self, x: np.ndarray, costate: np.ndarray):
         arm, w = self.arm, self.weights
         nj, nq = arm.n_joints, arm.nq
         _, phi, dtheta, _ = self._split(x)
-        lam_theta, lam_phi, lam_dtheta, lam_dphi = self._split(costate)
-
-        # R1, R2 are affine in u: their slopes and offsets at u = 0.
-        _, tau0, slope_phi, slope_tau = arm.acceleration_control_affine_batch(x, self._data)
-        rhs = lam_dtheta + np.einsum("kmj,km->kj", slope_phi, lam_dphi)
-        # B_u is symmetric (a Schur complement of B), so B_u^-T = B_u^-1
-        g = np.linalg.solve(slope_tau, rhs[..., None])[..., 0]
-        tau = self._torque(-g / (2.0 * w.w_tau))
-        u = np.linalg.solve(slope_tau, (tau - tau0)[..., None])[..., 0]
+        lam_theta, lam_phi, _, lam_dphi = self._split(costate)
+        control = self._minimiser(x, costate)
+        g, tau, u = control.g, control.tau, control.u
 
         at_u = arm.acceleration_control_derivatives_batch(x, u, self._data)
         f = np.concatenate([x[:, nq:], u, at_u.ddphi], axis=1)
@@ -390,20 +406,16 @@ class PointToPoint(OptimalControlProblem):
         """
         arm, w = self.arm, self.weights
         m, nj, nq, nx = len(x), arm.n_joints, arm.nq, self.n_state
-        _, _, lam_dtheta, lam_dphi = self._split(costate)
-        _, tau0, slope_phi, slope_tau = arm.acceleration_control_affine_batch(x, self._data)
-        inverse = np.linalg.inv(slope_tau)                                # B_u^-1 (m, N, N)
-        g = np.einsum("kij,kj->ki", inverse,
-                      lam_dtheta + np.einsum("kmj,km->kj", slope_phi, lam_dphi))
-        argument = -g / (2.0 * w.w_tau)
-        tau = self._torque(argument)
-        u = np.einsum("kij,kj->ki", inverse, tau - tau0)
+        lam_dphi = self._split(costate)[3]
+        control = self._minimiser(x, costate)
+        slope_phi, g, u = control.slope_phi, control.g, control.u
+        inverse = np.linalg.inv(control.slope_tau)                        # B_u^-1 (m, N, N)
         # d g / d lambda = B_u^-1 [0 0 I A^T]
         select = np.zeros((m, nj, nx))
         select[:, :, nq:nq + nj] = np.eye(nj)
         select[:, :, nq + nj:] = np.swapaxes(slope_phi, 1, 2)
         dg = inverse @ select
-        dtau = self._torque_slope(argument)[..., None] * (-dg / (2.0 * w.w_tau))
+        dtau = self._torque_slope(-g / (2.0 * w.w_tau))[..., None] * (-dg / (2.0 * w.w_tau))
         du = inverse @ dtau                                               # (m, N, n_x)
 
         base = arm.acceleration_control_derivatives_batch(x, u, self._data)
