@@ -388,12 +388,9 @@ class PointToPoint(OptimalControlProblem):
         h_x[:, nj:nq] += 2.0 * w.w_phi * delta[:, None]
         h_x[:, nq:nq + nj] += 2.0 * w.w_v * dtheta + lam_theta
         h_x[:, nq + nj:] += lam_phi
-        running = (w.w_phi * delta**2 + w.w_tau * np.sum(tau**2, axis=1)
-                   + w.w_v * np.sum(dtheta**2, axis=1))
         if self.speed_limit is not None:
-            barrier, slope = self._speed_barrier(dtheta)
-            running += barrier.sum(axis=1)
-            h_x[:, nq:nq + nj] += slope
+            h_x[:, nq:nq + nj] += self._speed_barrier(dtheta)[1]
+        running = sum(self.cost_terms(x, tau).values())
         return u, f, h_x, running
 
     def costate_jacobian(self, x: np.ndarray, costate: np.ndarray) -> np.ndarray:
