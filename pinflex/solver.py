@@ -12,7 +12,11 @@ The strategy, all automatic:
    deflection, zero costates), solve_bvp at ``coarse_tol``. If that fails, homotopy in the
    weights: solve with the large weights capped at 100 w_tau, then walk them geometrically to
    their targets, each step warm-started from the last, halving the step on failure.
-3. **Refinement.** From the coarse solution, solve again at ``tol`` in variables scaled by each
+3. **Limits.** With a torque or speed limit, steps 1-2 solve the problem without them, and a
+   continuation walks the limits down from the unconstrained peaks, then sharpens them (the
+   saturation's smoothing to zero, the speed barrier's weight down); see
+   :func:`_limit_continuation`.
+4. **Refinement.** From the coarse solution, solve again at ``tol`` in variables scaled by each
    component's size (:func:`pinflex.pmp.rate_scale`), which lets solve_bvp refine the mesh
    where the solution needs it and hold every component to the same relative accuracy.
 
