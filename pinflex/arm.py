@@ -125,6 +125,7 @@ class FlexibleArm:
         # has no in-plane component in any pose.
         self._in_plane_gravity = bool(np.any(self.gravity[:2] != 0.0))
         self._frame_coupling = beam.frame_coupling
+        self._inverse_modal_mass = np.linalg.inv(beam.modal_mass)
         self._lower = np.tril_indices(model.nv, -1)
         self._zero_q = np.zeros(beam.n_modes + model.nv)
         self.flexible_frame = model.getFrameId(flexible_link, pin.BODY)
@@ -451,8 +452,7 @@ class FlexibleArm:
         jt = np.swapaxes(jacobian, 1, 2)
         inertia = self.beam.frame_inertia_batch(phi)                     # (m, 3, 3)
         coupling = jt @ self.beam.frame_coupling                          # B_tp (m, N, M)
-        inv_mass = np.linalg.inv(self.beam.modal_mass)
-        slope_phi = -inv_mass @ np.swapaxes(coupling, 1, 2)               # (m, M, N)
+        slope_phi = -self._inverse_modal_mass @ np.swapaxes(coupling, 1, 2)   # (m, M, N)
         slope_tau = rigid + jt @ inertia @ jacobian + coupling @ slope_phi
         return ddphi, tau, slope_phi, 0.5 * (slope_tau + np.swapaxes(slope_tau, 1, 2))
 
