@@ -333,32 +333,12 @@ class FlexibleArm:
 
     def _derivatives(self, data: ArmData, x: np.ndarray, u: np.ndarray
                      ) -> AccelerationControlDerivatives:
-        model, d = self.model, data.pin
         m, nj, nq = len(x), self.n_joints, self.nq
         theta, phi, dtheta, dphi = x[:, :nj], x[:, nj:nq], x[:, nq:nq + nj], x[:, nq + nj:]
 
         # Pinocchio, state by state: frame N's motion and its derivatives (LOCAL, planar rows).
-        motion = np.empty((m, 6))
-        motion_dtheta = np.empty((m, 6, nj))          # d motion / d theta
-        motion_ddtheta = np.empty((m, 6, nj))         # d motion / d dtheta
-        jacobian = np.empty((m, 3, nj))               # d nu / d dtheta = d dnu / d u
-        gravity_local = np.zeros((m, 2))
-        for k in range(m):
-            pin.computeForwardKinematicsDerivatives(model, d, theta[k], dtheta[k], u[k])
-            v_dq, a_dq, a_dv, a_da = pin.getFrameAccelerationDerivatives(
-                model, d, self.flexible_frame, pin.LOCAL)
-            motion[k] = self._motion_from_data(d)
-            motion_dtheta[k, :3] = _columns(v_dq, nj)[_PLANAR]
-            motion_dtheta[k, 3:] = _columns(a_dq, nj)[_PLANAR]
-            motion_ddtheta[k, 3:] = _columns(a_dv, nj)[_PLANAR]
-            jacobian[k] = _columns(a_da, nj)[_PLANAR]
-            if self._in_plane_gravity:
-                gravity_local[k] = (self._frame_rotation(d).T @ self.gravity)[:2]
-        motion_ddtheta[:, :3] = jacobian
-        # d(R^T g)/d angle = (g_y, -g_x) in frame N, and the accelerations carry -R^T g.
-        rotation_rate = jacobian[:, 2]                # d(angle of frame N) / d theta
-        motion_dtheta[:, AX] -= gravity_local[:, 1:2] * rotation_rate
-        motion_dtheta[:, AY] += gravity_local[:, 0:1] * rotation_rate
+        motion, motion_dtheta, motion_ddtheta, jacobian = self._kinematics_batch(
+            data, theta, dtheta, u, derivatives=True)
 
         # The beam, over the whole batch.
         ddphi, p_motion, p_phi, p_dphi = self.beam.modal_acceleration_derivatives(
@@ -370,15 +350,8 @@ class FlexibleArm:
         w_dphi = w_dphi + w_ddphi @ p_dphi
 
         # Pinocchio again: RNEA and its derivatives with the beam's wrench on joint N.
-        tau = np.empty((m, nj))
-        dtau_dq, dtau_dv, dtau_da = (np.empty((m, nj, nj)) for _ in range(3))
-        for k in range(m):
-            self._set_wrench(data, wrench[k])
-            dtau_dq[k], dtau_dv[k], dtau_da[k] = pin.computeRNEADerivatives(
-                model, d, theta[k], dtheta[k], u[k], data.fext)
-            tau[k] = d.tau
-        lower, upper = self._lower, self._lower[::-1]
-        dtau_da[:, lower[0], lower[1]] = dtau_da[:, upper[0], upper[1]]  # Pinocchio fills the upper
+        tau, dtau_dq, dtau_dv, dtau_da = self._rnea_batch(data, theta, dtheta, u, wrench,
+                                                          derivatives=True)
 
         jt = np.swapaxes(jacobian, -1, -2)            # tau += J^T wrench
         nm = self.n_modes
@@ -410,15 +383,10 @@ class FlexibleArm:
         data = data or self._data
         nj, nq = self.n_joints, self.nq
         theta, phi, dtheta, dphi = x[:, :nj], x[:, nj:nq], x[:, nq:nq + nj], x[:, nq + nj:]
-        motion = np.empty((len(x), 6))
-        for k in range(len(x)):
-            motion[k] = self._frame_motion(data, theta[k], dtheta[k], u[k])
+        motion = self._kinematics_batch(data, theta, dtheta, u)
         ddphi = self.beam.modal_acceleration(motion, phi, dphi)
         wrench = self.beam.frame_wrench(motion, phi, dphi, ddphi)
-        tau = np.empty((len(x), nj))
-        for k in range(len(x)):
-            tau[k] = self._rnea(data, theta[k], dtheta[k], u[k], wrench[k])
-        return ddphi, tau
+        return ddphi, self._rnea_batch(data, theta, dtheta, u, wrench)
 
     def acceleration_control_affine_batch(self, x: np.ndarray, data: ArmData | None = None
                                           ) -> tuple[np.ndarray, ...]:
@@ -433,20 +401,19 @@ class FlexibleArm:
         model, d = self.model, data.pin
         m, nj, nq = len(x), self.n_joints, self.nq
         theta, phi, dtheta, dphi = x[:, :nj], x[:, nj:nq], x[:, nq:nq + nj], x[:, nq + nj:]
-        zero = np.zeros(nj)
-        motion = np.empty((m, 6))
+        zero = np.zeros((m, nj))
         rigid = np.empty((m, nj, nj))
-        jacobian = np.empty((m, 3, nj))
+        frame_jacobian = np.empty((m, 6, nj))
+        shape, frame, local = (6, nj), self.flexible_frame, pin.LOCAL
         for k in range(m):
             rigid[k] = pin.crba(model, d, theta[k])
-            jacobian[k] = _columns(pin.computeFrameJacobian(model, d, theta[k], self.flexible_frame,
-                                                            pin.LOCAL), nj)[_PLANAR]
-            motion[k] = self._frame_motion(data, theta[k], dtheta[k], zero)
+            frame_jacobian[k] = pin.computeFrameJacobian(model, d, theta[k], frame,
+                                                         local).reshape(shape)
+        jacobian = frame_jacobian[:, _PLANAR]
+        motion = self._kinematics_batch(data, theta, dtheta, zero)
         ddphi = self.beam.modal_acceleration(motion, phi, dphi)
         wrench = self.beam.frame_wrench(motion, phi, dphi, ddphi)
-        tau = np.empty((m, nj))
-        for k in range(m):
-            tau[k] = self._rnea(data, theta[k], dtheta[k], zero, wrench[k])
+        tau = self._rnea_batch(data, theta, dtheta, zero, wrench)
         lower, upper = self._lower, self._lower[::-1]
         rigid[:, lower[0], lower[1]] = rigid[:, upper[0], upper[1]]
         jt = np.swapaxes(jacobian, 1, 2)
@@ -481,30 +448,86 @@ class FlexibleArm:
     def _frame_rotation(self, d: pin.Data) -> np.ndarray:
         return d.oMi[self.flexible_joint].rotation
 
-    def _motion_from_data(self, d: pin.Data) -> np.ndarray:
-        """[v_x, v_y, omega, a_x, a_y, domega] of frame N (LOCAL), gravity folded into a_x, a_y."""
-        velocity = pin.getFrameVelocity(self.model, d, self.flexible_frame, pin.LOCAL)
-        acceleration = pin.getFrameAcceleration(self.model, d, self.flexible_frame, pin.LOCAL)
-        motion = np.concatenate((velocity.vector, acceleration.vector))[_PLANAR_MOTION]
-        if self._in_plane_gravity:
-            motion[3:5] -= (self._frame_rotation(d).T @ self.gravity)[:2]
-        return motion
+    def _kinematics_batch(self, data: ArmData, theta: np.ndarray, dtheta: np.ndarray,
+                          ddtheta: np.ndarray, derivatives: bool = False):
+        """Frame N's motion [v_x, v_y, omega, a_x, a_y, domega] (LOCAL, gravity folded into
+        a_x, a_y) at m joint states (m, N each): (m, 6); with ``derivatives`` also d motion /
+        d theta and d motion / d dtheta (m, 6, N) and the planar Jacobian J (m, 3, N).
+
+        The loop only calls Pinocchio and stores its raw output: the planar rows and the
+        gravity are taken afterwards over the whole batch, where numpy does them at once.
+        """
+        model, d = self.model, data.pin
+        m, nj = len(theta), self.n_joints
+        frame, local, shape = self.flexible_frame, pin.LOCAL, (6, nj)
+        velocity, acceleration = np.empty((m, 6)), np.empty((m, 6))
+        rotation = np.empty((m, 3, 3)) if self._in_plane_gravity else None
+        if derivatives:
+            v_dq, a_dq, a_dv, a_da = (np.empty((m, 6, nj)) for _ in range(4))
+        for k in range(m):
+            if derivatives:
+                pin.computeForwardKinematicsDerivatives(model, d, theta[k], dtheta[k], ddtheta[k])
+                parts = pin.getFrameAccelerationDerivatives(model, d, frame, local)
+                v_dq[k] = parts[0].reshape(shape)
+                a_dq[k] = parts[1].reshape(shape)
+                a_dv[k] = parts[2].reshape(shape)
+                a_da[k] = parts[3].reshape(shape)
+            else:
+                pin.forwardKinematics(model, d, theta[k], dtheta[k], ddtheta[k])
+            velocity[k] = pin.getFrameVelocity(model, d, frame, local).vector
+            acceleration[k] = pin.getFrameAcceleration(model, d, frame, local).vector
+            if rotation is not None:
+                rotation[k] = d.oMi[self.flexible_joint].rotation
+        motion = np.concatenate((velocity, acceleration), axis=1)[:, _PLANAR_MOTION]
+        if rotation is not None:
+            gravity_local = np.einsum("kji,j->ki", rotation, self.gravity)[:, :2]   # R^T g
+            motion[:, 3:5] -= gravity_local
+        if not derivatives:
+            return motion
+        jacobian = a_da[:, _PLANAR]                   # d nu / d dtheta = d dnu / d u
+        motion_dtheta = np.concatenate((v_dq[:, _PLANAR], a_dq[:, _PLANAR]), axis=1)
+        motion_ddtheta = np.concatenate((jacobian, a_dv[:, _PLANAR]), axis=1)
+        if rotation is not None:
+            # d(R^T g)/d angle = (g_y, -g_x) in frame N, and the accelerations carry -R^T g.
+            rotation_rate = jacobian[:, 2]            # d(angle of frame N) / d theta
+            motion_dtheta[:, AX] -= gravity_local[:, 1:2] * rotation_rate
+            motion_dtheta[:, AY] += gravity_local[:, 0:1] * rotation_rate
+        return motion, motion_dtheta, motion_ddtheta, jacobian
+
+    def _rnea_batch(self, data: ArmData, theta: np.ndarray, dtheta: np.ndarray,
+                    ddtheta: np.ndarray, wrench: np.ndarray, derivatives: bool = False):
+        """Joint torques (m, N) of Pinocchio's RNEA with the beam's planar wrench (m, 3) on
+        joint N; with ``derivatives`` also d tau / d theta, d dtheta, d ddtheta (m, N, N)
+        at fixed wrench (the lower triangle of the last filled in)."""
+        model, d = self.model, data.pin
+        m, nj = len(theta), self.n_joints
+        # The beam's deformation pushes back on frame N with -wrench.
+        linear, angular = np.zeros((m, 3)), np.zeros((m, 3))
+        linear[:, :2], angular[:, 2] = -wrench[:, :2], -wrench[:, 2]
+        force = data.fext[self.flexible_joint]        # a reference into Pinocchio's vector
+        tau = np.empty((m, nj))
+        if not derivatives:
+            for k in range(m):
+                force.linear, force.angular = linear[k], angular[k]
+                tau[k] = pin.rnea(model, d, theta[k], dtheta[k], ddtheta[k], data.fext)
+            return tau
+        dtau_dq, dtau_dv, dtau_da = (np.empty((m, nj, nj)) for _ in range(3))
+        for k in range(m):
+            force.linear, force.angular = linear[k], angular[k]
+            dtau_dq[k], dtau_dv[k], dtau_da[k] = pin.computeRNEADerivatives(
+                model, d, theta[k], dtheta[k], ddtheta[k], data.fext)
+            tau[k] = d.tau
+        lower, upper = self._lower, self._lower[::-1]
+        dtau_da[:, lower[0], lower[1]] = dtau_da[:, upper[0], upper[1]]  # Pinocchio fills the upper
+        return tau, dtau_dq, dtau_dv, dtau_da
 
     def _frame_motion(self, data: ArmData, theta: np.ndarray, dtheta: np.ndarray,
                       ddtheta: np.ndarray) -> np.ndarray:
-        pin.forwardKinematics(self.model, data.pin, theta, dtheta, ddtheta)
-        return self._motion_from_data(data.pin)
-
-    def _set_wrench(self, data: ArmData, wrench: np.ndarray) -> None:
-        # The beam's deformation pushes back on frame N with -wrench.
-        force = np.zeros(6)
-        force[_PLANAR] = -wrench
-        data.fext[self.flexible_joint] = pin.Force(force)
+        return self._kinematics_batch(data, theta[None], dtheta[None], ddtheta[None])[0]
 
     def _rnea(self, data: ArmData, theta: np.ndarray, dtheta: np.ndarray, ddtheta: np.ndarray,
               wrench: np.ndarray) -> np.ndarray:
-        self._set_wrench(data, wrench)
-        return pin.rnea(self.model, data.pin, theta, dtheta, ddtheta, data.fext).copy()
+        return self._rnea_batch(data, theta[None], dtheta[None], ddtheta[None], wrench[None])[0]
 
     def _vector(self, value: object, size: int, name: str) -> np.ndarray:
         array = _float_array(value, name)

@@ -22,14 +22,19 @@ call), the boundary conditions' Jacobian by central differences, and runs ``solv
 
 from __future__ import annotations
 
+import itertools
+import multiprocessing
+import os
 import time
 from abc import ABC, abstractmethod
+from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import solve_bvp
 
-__all__ = ["BVPResult", "CanonicalSystem", "OptimalControlProblem", "rate_scale", "solve_canonical"]
+__all__ = ["BVPResult", "CanonicalSystem", "OptimalControlProblem", "default_workers", "rate_scale",
+           "solve_canonical"]
 
 
 class OptimalControlProblem(ABC):
@@ -94,12 +99,18 @@ class CanonicalSystem:
     """
 
     def __init__(self, problem: OptimalControlProblem, scale: np.ndarray | None = None,
-                 relative_step: float = 1e-7) -> None:
+                 relative_step: float = 1e-7, workers: int = 1) -> None:
         self.problem = problem
         self.n = 2 * problem.n_state
         self.scale = np.ones(self.n) if scale is None else np.asarray(scale, dtype=float)
         self.relative_step = relative_step
         self.counts = EvaluationCounts()
+        self.workers = workers
+        self._pool: Executor | None = None
+
+    # The mesh is split among processes only when it is this large: below, the transfer of the
+    # arrays costs more than the evaluation.
+    PARALLEL_NODES = 1500
 
     def _rhs(self, z: np.ndarray) -> np.ndarray:
         nx = self.problem.n_state
@@ -107,9 +118,43 @@ class CanonicalSystem:
         _, f, h_x, _ = self.problem.canonical(y[:nx].T, y[nx:].T)
         return np.vstack([f.T, -h_x.T]) / self.scale[:, None]
 
+    def _split(self, method: str, z: np.ndarray) -> np.ndarray:
+        """``method`` over the columns (nodes) of z, shared among ``workers`` processes: this
+        one takes the first part while the others take theirs."""
+        m = z.shape[1]
+        if self.workers <= 1 or m < self.PARALLEL_NODES or not self._start_pool():
+            return getattr(self, method)(z)
+        bounds = np.linspace(0, m, self.workers + 1).astype(int)
+        futures = [self._pool.submit(_evaluate_in_worker, method, z[:, a:b])
+                   for a, b in itertools.pairwise(bounds[1:])]
+        parts = [getattr(self, method)(z[:, :bounds[1]])] + [f.result() for f in futures]
+        return np.concatenate(parts, axis=-1)
+
+    def _start_pool(self) -> bool:
+        """A pool of workers forked from this process (so each holds a copy of the problem);
+        False where fork is unavailable or the pool cannot start (then evaluate serially)."""
+        if self._pool is not None:
+            return True
+        if "fork" not in multiprocessing.get_all_start_methods():
+            self.workers = 1
+            return False
+        try:
+            self._pool = ProcessPoolExecutor(self.workers - 1, multiprocessing.get_context("fork"),
+                                             initializer=_adopt_in_worker, initargs=(self,))
+        except (OSError, ValueError, AssertionError):
+            self.workers = 1
+            return False
+        return True
+
+    def close(self) -> None:
+        """Stop the worker processes, if any."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
     def fun(self, t: np.ndarray, y: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
         start = time.perf_counter()
-        out = self._rhs(y)
+        out = self._split("_rhs", y)
         self.counts.rhs += 1
         self.counts.rhs_nodes += y.shape[1]
         self.counts.seconds_rhs += time.perf_counter() - start
@@ -119,6 +164,18 @@ class CanonicalSystem:
         """d rhs / dy, (n, n, m): forward differences, all perturbations in one batched call;
         the costate columns exactly instead when the problem has ``costate_jacobian``."""
         start = time.perf_counter()
+        n, m = y.shape
+        jacobian = self._split("_jacobian", y)
+        exact = self.problem.costate_jacobian
+        columns = n // 2 if exact is not None else n
+        self.counts.jacobian += 1
+        self.counts.jacobian_nodes += m * (columns + 1)
+        self.counts.seconds_jacobian += time.perf_counter() - start
+        if self.problem.n_parameters:
+            return jacobian, np.zeros((n, self.problem.n_parameters, m))
+        return jacobian
+
+    def _jacobian(self, y: np.ndarray) -> np.ndarray:
         n, m = y.shape
         exact = self.problem.costate_jacobian
         columns = n // 2 if exact is not None else n                  # differenced columns
@@ -135,11 +192,6 @@ class CanonicalSystem:
             costate_columns = exact(unscaled[:nx].T, unscaled[nx:].T)   # (m, n, nx)
             jacobian[:, nx:] = (np.transpose(costate_columns, (1, 2, 0))
                                 * scale[None, nx:, None] / scale[:, None, None])
-        self.counts.jacobian += 1
-        self.counts.jacobian_nodes += m * (columns + 1)
-        self.counts.seconds_jacobian += time.perf_counter() - start
-        if self.problem.n_parameters:
-            return jacobian, np.zeros((n, self.problem.n_parameters, m))
         return jacobian
 
     def bc(self, za: np.ndarray, zb: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
@@ -168,6 +220,28 @@ class CanonicalSystem:
         return jacobian[:, :n], jacobian[:, n:2 * n]
 
 
+_WORKER_SYSTEM: CanonicalSystem | None = None
+
+
+def _adopt_in_worker(system: CanonicalSystem) -> None:
+    global _WORKER_SYSTEM
+    _WORKER_SYSTEM = system
+    _WORKER_SYSTEM.workers = 1                    # a worker evaluates its part itself
+
+
+def _evaluate_in_worker(method: str, z: np.ndarray) -> np.ndarray:
+    return getattr(_WORKER_SYSTEM, method)(z)
+
+
+def default_workers() -> int:
+    """Processes for one solve: the CPUs this process may use, at most 4."""
+    try:
+        available = len(os.sched_getaffinity(0))
+    except AttributeError:
+        available = os.cpu_count() or 1
+    return max(1, min(4, available))
+
+
 @dataclass
 class BVPResult:
     """solve_bvp's answer with the diagnostics a user needs to judge it.
@@ -192,6 +266,7 @@ class BVPResult:
     tol: float
     seconds: float
     counts: EvaluationCounts = field(default_factory=EvaluationCounts)
+    residuals: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def describe(self) -> str:
         verdict = "converged" if self.success else "FAILED"
@@ -204,19 +279,23 @@ class BVPResult:
 def solve_canonical(problem: OptimalControlProblem, t: np.ndarray, y: np.ndarray,
                     parameters: np.ndarray | None = None, tol: float = 1e-6,
                     max_nodes: int = 20000, bc_tol: float | None = None,
-                    scale: np.ndarray | None = None) -> BVPResult:
+                    scale: np.ndarray | None = None, workers: int = 1) -> BVPResult:
     """Solve the canonical BVP of ``problem`` from the guess y (2 n_x, m) on the mesh t (m,).
 
     ``scale`` (2 n_x,) is the size of each component's rate (see :class:`CanonicalSystem`);
-    :func:`rate_scale` estimates it from an earlier solution. The result is in y, unscaled.
+    :func:`rate_scale` estimates it from an earlier solution. ``workers`` > 1 shares the
+    evaluations on large meshes among that many processes. The result is in y, unscaled.
     """
-    system = CanonicalSystem(problem, scale)
+    system = CanonicalSystem(problem, scale, workers=workers)
     s = system.scale[:, None]
     p = None if not problem.n_parameters else np.asarray(parameters, dtype=float)
     start = time.perf_counter()
-    sol = solve_bvp(system.fun, system.bc, t, np.asarray(y) / s, p=p, fun_jac=system.fun_jac,
-                    bc_jac=system.bc_jac, tol=tol, max_nodes=max_nodes,
-                    bc_tol=tol if bc_tol is None else bc_tol)
+    try:
+        sol = solve_bvp(system.fun, system.bc, t, np.asarray(y) / s, p=p, fun_jac=system.fun_jac,
+                        bc_jac=system.bc_jac, tol=tol, max_nodes=max_nodes,
+                        bc_tol=tol if bc_tol is None else bc_tol)
+    finally:
+        system.close()
     seconds = time.perf_counter() - start
     residuals = np.asarray(sol.rms_residuals)
     worst = int(np.argmax(residuals)) if residuals.size else 0
@@ -233,7 +312,7 @@ def solve_canonical(problem: OptimalControlProblem, t: np.ndarray, y: np.ndarray
         n_nodes=int(sol.x.size), max_residual=float(residuals.max()) if residuals.size else 0.0,
         max_residual_time=float(0.5 * (sol.x[worst] + sol.x[worst + 1])) if sol.x.size > 1 else 0.0,
         bc_residual=float(np.max(np.abs(bc_value))), tol=tol, seconds=seconds,
-        counts=system.counts)
+        counts=system.counts, residuals=residuals)
 
 
 def rate_scale(problem: OptimalControlProblem, t: np.ndarray, y: np.ndarray,

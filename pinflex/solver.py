@@ -17,8 +17,9 @@ The strategy, all automatic:
    saturation's smoothing to zero, the speed barrier's weight down); see
    :func:`_limit_continuation`.
 4. **Refinement.** From the coarse solution, solve again at ``tol`` in variables scaled by each
-   component's size (:func:`pinflex.pmp.rate_scale`), which lets solve_bvp refine the mesh
-   where the solution needs it and hold every component to the same relative accuracy.
+   component's size (:func:`pinflex.pmp.rate_scale`), which holds every component to the same
+   relative accuracy, on a mesh predicted from an intermediate solve's residuals
+   (:func:`_refine`), so that solve_bvp does not have to find it by repeated halving.
 
 A solve that does not converge returns a :class:`Solution` with ``converged = False`` and the
 diagnostics (solve_bvp's message, the largest residual and where, the continuation step reached),
@@ -35,7 +36,7 @@ from dataclasses import replace
 import numpy as np
 
 from .errors import ConvergenceWarning, InputError
-from .pmp import BVPResult, rate_scale, solve_canonical
+from .pmp import BVPResult, default_workers, rate_scale, solve_canonical
 from .problems import PointToPoint, Weights
 from .solution import Solution
 
@@ -46,16 +47,22 @@ Progress = Callable[[str], None]
 
 def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
           coarse_tol: float = 1e-2, max_nodes: int = 50000, coarse_max_nodes: int = 1500,
-          progress: Progress | None = None) -> Solution:
+          workers: int | None = None, progress: Progress | None = None) -> Solution:
     """Solve ``problem`` by Pontryagin's principle; see the module docstring for the strategy.
 
     ``coarse_max_nodes`` bounds the coarse stage's mesh: a coarse solve that needs more is
     diverging, and giving up early is what keeps a failed branch or continuation step cheap.
+    ``workers`` processes share the evaluations on large meshes (default: the CPUs available,
+    at most 4; pass 1 inside a pool of your own).
     """
     if not isinstance(problem, PointToPoint):
         raise InputError(f"solve() takes a pinflex problem, got {type(problem).__name__}")
     if not (0.0 < tol < 1.0 and 0.0 < coarse_tol < 1.0):
         raise InputError(f"tolerances must lie in (0, 1), got tol={tol!r}, coarse_tol={coarse_tol!r}")
+    if workers is None:
+        workers = default_workers()
+    if not (isinstance(workers, int) and workers >= 1):
+        raise InputError(f"workers must be a positive integer, got {workers!r}")
     say = progress or (lambda message: None)
     start = time.perf_counter()
     limited = problem.torque_limit is not None or problem.speed_limit is not None
@@ -95,9 +102,9 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
             return _failure(candidate, coarse, diagnostics, "the continuation to the limits "
                             "did not converge")
     say(f"best: guess on branch {candidate.branch_label()}; refining to tol {tol:g}")
-    fine = solve_canonical(candidate, coarse.t, coarse.y, coarse.parameters, tol=tol,
-                           max_nodes=max_nodes, scale=rate_scale(candidate, coarse.t, coarse.y))
+    fine, stages = _refine(candidate, coarse, tol, coarse_tol, max_nodes, workers, say)
     diagnostics["refinement"] = _stage(fine)
+    diagnostics["refinement_stages"] = stages
     diagnostics["seconds"] = time.perf_counter() - start
     say(f"done in {diagnostics['seconds']:.1f} s: {fine.describe()}")
     if not fine.success:
@@ -217,6 +224,47 @@ def _limit_continuation(problem: PointToPoint, start: BVPResult, tol: float,
     if current_problem is None:
         return problem_at(*path[0]), attempt, steps
     return current_problem, current, steps
+
+
+def _refine(problem: PointToPoint, coarse: BVPResult, tol: float, coarse_tol: float,
+            max_nodes: int, workers: int, say: Progress) -> tuple[BVPResult, list[dict]]:
+    """From the coarse solution to ``tol`` in variables scaled by each component's size.
+
+    solve_bvp left to itself refines a mesh by halving the intervals that fail, one Newton
+    solve per round: from 1e-2 to 1e-6 that is five rounds on ever larger meshes. Instead, an
+    intermediate solve at 0.1 coarse_tol gives residuals in the asymptotic regime, where the
+    collocation residual falls as h^3, and the mesh that meets ``tol`` is predicted from them
+    (:func:`predicted_mesh`); the last solve then usually needs a single round.
+    """
+    scale = rate_scale(problem, coarse.t, coarse.y)
+    current, stages = coarse, []
+    middle = 0.1 * coarse_tol
+    if tol < middle:
+        current = solve_canonical(problem, coarse.t, coarse.y, coarse.parameters, tol=middle,
+                                  max_nodes=max_nodes, scale=scale, workers=workers)
+        stages.append(_stage(current))
+        say(f"  refinement at tol {middle:g}: {current.describe()}")
+        if not current.success:
+            current = coarse
+    t = current.t
+    if current is not coarse:
+        mesh = predicted_mesh(current.t, current.residuals, tol)
+        if mesh.size <= max_nodes:
+            t = mesh
+    fine = solve_canonical(problem, t, current.interpolant(t), current.parameters, tol=tol,
+                           max_nodes=max_nodes, scale=scale, workers=workers)
+    stages.append(_stage(fine))
+    return fine, stages
+
+
+def predicted_mesh(t: np.ndarray, residuals: np.ndarray, tol: float, order: float = 3.0,
+                   safety: float = 0.5) -> np.ndarray:
+    """A mesh on which solve_bvp's residuals should fall below ``tol``: each interval of t
+    (m,) with relative residual r_i (m - 1,) split evenly into ceil((r_i / (safety tol))^(1/
+    order)) parts, the residual of its collocation falling as h^order."""
+    parts = np.maximum(1, np.ceil((residuals / (safety * tol)) ** (1.0 / order))).astype(int)
+    pieces = [np.linspace(a, b, k + 1)[:-1] for a, b, k in zip(t[:-1], t[1:], parts)]
+    return np.concatenate([*pieces, t[-1:]])
 
 
 def _peaks(problem: PointToPoint, result: BVPResult) -> tuple[np.ndarray, np.ndarray]:

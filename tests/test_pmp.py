@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from pinflex import paper_case
 from pinflex.pmp import CanonicalSystem, OptimalControlProblem, solve_canonical
+from pinflex.solver import predicted_mesh
 
 
 class DoubleIntegrator(OptimalControlProblem):
@@ -113,3 +115,39 @@ def test_failure_is_reported_with_diagnostics():
     result = solve_canonical(problem, t, np.zeros((2, t.size)), tol=1e-12, max_nodes=5)
     assert not result.success
     assert "FAILED" in result.describe() and "nodes" in result.describe()
+
+
+def test_evaluations_shared_among_processes_equal_the_serial_ones(paper_arm):
+    problem = paper_case(4, paper_arm)
+    rng = np.random.default_rng(3)
+    m = 2 * CanonicalSystem.PARALLEL_NODES + 3
+    y = 0.2 * rng.normal(size=(2 * problem.n_state, m))
+    serial, shared = CanonicalSystem(problem), CanonicalSystem(problem, workers=2)
+    try:
+        assert shared._start_pool(), "fork is available on Linux"
+        rhs = serial.fun(None, y)
+        np.testing.assert_allclose(shared.fun(None, y), rhs, rtol=1e-13, atol=1e-13)
+        jacobian = shared.fun_jac(None, y)[0]
+    finally:
+        shared.close()
+    expected = serial.fun_jac(None, y)[0]
+    nx = problem.n_state
+    np.testing.assert_allclose(jacobian[:, nx:], expected[:, nx:], rtol=1e-12, atol=1e-12)
+    # the differenced state columns agree to their rounding noise, eps |rhs| / step
+    noise = 10 * np.finfo(float).eps * np.abs(rhs).max() / serial.relative_step
+    assert np.abs(jacobian[:, :nx] - expected[:, :nx]).max() < noise
+
+
+def test_predicted_mesh_meets_the_tolerance_in_one_round():
+    problem = ScalarLQ(a=3.0, duration=3.0)               # a boundary layer at the end
+    t = np.linspace(0.0, problem.duration, 11)
+    loose = solve_canonical(problem, t, np.zeros((2, t.size)), tol=1e-3)
+    assert loose.success, loose.describe()
+    mesh = predicted_mesh(loose.t, loose.residuals, 1e-7)
+    assert mesh[0] == 0.0 and mesh[-1] == problem.duration and np.all(np.diff(mesh) > 0)
+    tight = solve_canonical(problem, mesh, loose.interpolant(mesh), tol=1e-7)
+    assert tight.success and tight.niter == 1, tight.describe()
+    assert tight.n_nodes == mesh.size                     # nothing left to refine
+    # and it is no finer than what solve_bvp's own halving finds
+    halving = solve_canonical(problem, loose.t, loose.y, tol=1e-7)
+    assert mesh.size < 2 * halving.n_nodes
