@@ -20,6 +20,7 @@ from .problems import Joints, PointToPoint, Tip, Weights, paper_case
 from .simulation import Simulation, simulate
 from .solution import Solution, load_solution
 from .solver import solve
+from .visualisation import export_html
 
 __all__ = [
     "MODELS_DIR",
@@ -39,6 +40,7 @@ __all__ = [
     "Tip",
     "Weights",
     "bundled_model",
+    "export_html",
     "load_paper_arm",
     "load_solution",
     "paper_case",

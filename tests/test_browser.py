@@ -1,0 +1,138 @@
+"""The exported page in a real browser: headless Chromium opens it from disk and draws the arm.
+
+Chromium (Debian's ``chromium``) is driven by selenium through Debian's ``chromium-driver``. The
+test is skipped when they are not installed, except in CI, whose script installs them.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_visualisation import read_page, simulated
+
+import pinflex
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMEDRIVER = Path("/usr/bin/chromedriver")
+# Software WebGL, and nothing that reaches for the network (which is closed here and in CI).
+FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
+         "--enable-unsafe-swiftshader", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic",
+         "--window-size=1280,800")
+
+# For every drawn object: the three.js type of the node that meshcat put under its path.
+DRAWN = """
+var found = {};
+arguments[0].forEach(function (path) {
+  var node = viewer.scene;
+  path.split("/").filter(function (s) { return s.length; }).forEach(function (name) {
+    node = node && node.children.find(function (c) { return c.name === name; });
+  });
+  found[path] = node && node.children.length ? node.children[0].type : null;
+});
+return found;
+"""
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory: pytest.TempPathFactory):
+    missing = [str(p) for p in (CHROMIUM, CHROMEDRIVER) if not p.exists()]
+    if missing:
+        reason = (f"chromium not installed: no {' or '.join(missing)} "
+                  "(apt-get install chromium chromium-driver)")
+        if os.environ.get("CI") == "true":
+            pytest.fail(reason + "; CI's script installs them, so this must not be skipped")
+        pytest.skip(reason)
+    webdriver = pytest.importorskip("selenium.webdriver",
+                                    reason="selenium not installed (pip install '.[test]')")
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = str(CHROMIUM)
+    for flag in FLAGS:
+        options.add_argument(flag)
+    options.add_argument(f"--user-data-dir={tmp_path_factory.mktemp('chromium-profile')}")
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL", "performance": "ALL"})
+    driver = webdriver.Chrome(options=options, service=Service(executable_path=str(CHROMEDRIVER)))
+    driver.set_script_timeout(30)
+    yield driver
+    driver.quit()
+
+
+@pytest.fixture(scope="module")
+def page(paper_arm, tmp_path_factory) -> tuple[Path, dict, pinflex.Simulation]:
+    motion = simulated(paper_arm)
+    path = pinflex.export_html(motion, tmp_path_factory.mktemp("browser") / "replay.html",
+                               magnification=10.0)
+    _, manifest, _ = read_page(path)
+    return path, manifest, motion
+
+
+@pytest.fixture(scope="module")
+def opened(browser, page):
+    path, manifest, _ = page
+    browser.get(path.resolve().as_uri())
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    # the viewer exists and has bound every animated node once the page's script has run
+    WebDriverWait(browser, 30).until(lambda b: b.execute_script(
+        "return typeof viewer === 'object' && viewer.animator.actions.length;")
+        == len(manifest["animated"]))
+    return browser
+
+
+def test_the_page_loads_without_errors_or_network(opened, page):
+    errors = [entry for entry in opened.get_log("browser") if entry["level"] == "SEVERE"]
+    assert not errors, errors
+    requested = [json.loads(entry["message"])["message"]["params"]["request"]["url"]
+                 for entry in opened.get_log("performance")
+                 if '"Network.requestWillBeSent"' in entry["message"]]
+    # the page itself, and nothing from a server (the browser's own chrome:// pages aside)
+    assert page[0].resolve().as_uri() in requested
+    remote = [url for url in requested if url.split(":", 1)[0] in {"http", "https", "ws", "wss"}]
+    assert not remote
+    assert opened.title.startswith("pinflex: paper_arm") and "x10" in opened.title
+
+
+def test_the_scene_holds_the_arms_objects(opened, page):
+    _, manifest, _ = page
+    drawn = opened.execute_script(DRAWN, manifest["objects"])
+    lines = {p for p in manifest["objects"] if p.endswith(("_trace", "desired_path"))}
+    assert {p: t for p, t in drawn.items() if p not in lines} == \
+        {p: "Mesh" for p in manifest["objects"] if p not in lines}
+    assert {p: drawn[p] for p in lines} == {p: "Line" for p in lines}
+    assert {"/meshcat/paper_arm/links/link1", "/meshcat/paper_arm/hubs/joint3",
+            "/meshcat/paper_arm/links/link3/segment_023", "/meshcat/paper_arm/payload"} <= set(drawn)
+    assert opened.execute_script("return viewer.animator.duration;") == pytest.approx(1.0, abs=1e-6)
+
+
+def test_the_animation_puts_the_payload_at_the_magnified_elastic_tip(opened, page, paper_arm):
+    _, _, motion = page
+    for k in (0, 15, 30):                                   # frames at samples k / 30 s
+        opened.execute_script("viewer.animator.pause(); viewer.animator.seek(arguments[0]);", k / 30)
+        position = opened.execute_script(
+            "return viewer.scene.getObjectByName('paper_arm').getObjectByName('payload')"
+            ".position.toArray();")
+        q = motion.q[k]
+        rigid = paper_arm.rigid_tip(q[: paper_arm.n_joints])
+        expected = rigid + 10.0 * (paper_arm.elastic_tip(q) - rigid)
+        np.testing.assert_allclose(position[:2], expected, rtol=0, atol=1e-5)  # float32 keys
+
+
+def test_the_canvas_shows_the_arm(opened, tmp_path):
+    from PIL import Image
+
+    opened.execute_script("viewer.animator.seek(0.5); viewer.render();")
+    png = opened.get_screenshot_as_png()
+    (tmp_path / "screenshot.png").write_bytes(png)
+    image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+    assert len(np.unique(image.reshape(-1, 3), axis=0)) > 1
+    # the flexible link's orange (0xE8772E, shaded) stands out against the blue background
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    orange = (r > 150) & (g > 50) & (g < r - 50) & (b < g)
+    assert orange.sum() > 500, orange.sum()
