@@ -49,12 +49,14 @@ class OptimalControlProblem(ABC):
     duration: float
 
     @abstractmethod
-    def canonical(self, x: np.ndarray, costate: np.ndarray
+    def canonical(self, x: np.ndarray, costate: np.ndarray, t: np.ndarray | None = None
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(u*, f, dH/dx, L) at x, costate (m, n_x): shapes (m, n_u), (m, n_x), (m, n_x), (m,).
+        """(u*, f, dH/dx, L) at x, costate (m, n_x) and times t (m,) s: shapes (m, n_u),
+        (m, n_x), (m, n_x), (m,).
 
-        u* = argmin_u H(x, u, lambda); f, L and the partial dH/dx (u held fixed, which at u* is
-        the total derivative) are evaluated at u*.
+        u* = argmin_u H(t, x, u, lambda); f, L and the partial dH/dx (u held fixed, which at
+        u* is the total derivative) are evaluated at u*. An autonomous problem ignores t
+        (and may be called with None).
         """
 
     @abstractmethod
@@ -62,17 +64,23 @@ class OptimalControlProblem(ABC):
                           costate1: np.ndarray, parameters: np.ndarray) -> np.ndarray:
         """The 2 n_x + n_p boundary conditions psi = 0, (2 n_x + n_p,)."""
 
-    #: Optional: ``costate_jacobian(x, costate)`` -> d rhs / d costate (m, 2 n_x, n_x), when a
-    #: problem can give it exactly; the state columns are then the only ones differenced.
+    #: Optional: ``costate_jacobian(x, costate, t)`` -> d rhs / d costate (m, 2 n_x, n_x), when
+    #: a problem can give it exactly; the state columns are then the only ones differenced.
     costate_jacobian = None
 
-    def optimal_control(self, x: np.ndarray, costate: np.ndarray) -> np.ndarray:
-        """u* along a trajectory, (m, n_u)."""
-        return self.canonical(x, costate)[0]
+    #: True when f or L depend on t explicitly; H is then not constant along an optimum but
+    #: obeys dH/dt = dH/dt|explicit.
+    time_varying: bool = False
 
-    def hamiltonian(self, x: np.ndarray, costate: np.ndarray) -> np.ndarray:
-        """H(x, u*, lambda) = L + lambda^T f along a trajectory, (m,)."""
-        _, f, _, running = self.canonical(x, costate)
+    def optimal_control(self, x: np.ndarray, costate: np.ndarray,
+                        t: np.ndarray | None = None) -> np.ndarray:
+        """u* along a trajectory, (m, n_u)."""
+        return self.canonical(x, costate, t)[0]
+
+    def hamiltonian(self, x: np.ndarray, costate: np.ndarray,
+                    t: np.ndarray | None = None) -> np.ndarray:
+        """H(t, x, u*, lambda) = L + lambda^T f along a trajectory, (m,)."""
+        _, f, _, running = self.canonical(x, costate, t)
         return running + np.sum(costate * f, axis=1)
 
 
@@ -112,23 +120,23 @@ class CanonicalSystem:
     # arrays costs more than the evaluation.
     PARALLEL_NODES = 1500
 
-    def _rhs(self, z: np.ndarray) -> np.ndarray:
+    def _rhs(self, z: np.ndarray, t: np.ndarray) -> np.ndarray:
         nx = self.problem.n_state
         y = z * self.scale[:, None]
-        _, f, h_x, _ = self.problem.canonical(y[:nx].T, y[nx:].T)
+        _, f, h_x, _ = self.problem.canonical(y[:nx].T, y[nx:].T, t)
         return np.vstack([f.T, -h_x.T]) / self.scale[:, None]
 
-    def _split(self, method: str, z: np.ndarray) -> np.ndarray:
-        """``method`` over the columns (nodes) of z, shared among ``workers`` processes: this
-        one takes the first part while the others take theirs."""
+    def _split(self, method: str, z: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """``method`` over the columns (nodes) of z at times t, shared among ``workers``
+        processes: this one takes the first part while the others take theirs."""
         m = z.shape[1]
         if self.workers <= 1 or m < self.PARALLEL_NODES or not self._start_pool():
-            return getattr(self, method)(z)
+            return getattr(self, method)(z, t)
         bounds = np.linspace(0, m, self.workers + 1).astype(int)
-        futures = [self._pool.submit(_evaluate_in_worker, method, z[:, a:b])
+        futures = [self._pool.submit(_evaluate_in_worker, method, z[:, a:b], t[a:b])
                    for a, b in itertools.pairwise(bounds[1:])]
-        parts = [getattr(self, method)(z[:, :bounds[1]])] + [f.result() for f in futures]
-        return np.concatenate(parts, axis=-1)
+        parts = [getattr(self, method)(z[:, :bounds[1]], t[:bounds[1]])]
+        return np.concatenate(parts + [f.result() for f in futures], axis=-1)
 
     def _start_pool(self) -> bool:
         """A pool of workers forked from this process (so each holds a copy of the problem);
@@ -154,7 +162,7 @@ class CanonicalSystem:
 
     def fun(self, t: np.ndarray, y: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
         start = time.perf_counter()
-        out = self._split("_rhs", y)
+        out = self._split("_rhs", y, _times(t, y))
         self.counts.rhs += 1
         self.counts.rhs_nodes += y.shape[1]
         self.counts.seconds_rhs += time.perf_counter() - start
@@ -165,7 +173,7 @@ class CanonicalSystem:
         the costate columns exactly instead when the problem has ``costate_jacobian``."""
         start = time.perf_counter()
         n, m = y.shape
-        jacobian = self._split("_jacobian", y)
+        jacobian = self._split("_jacobian", y, _times(t, y))
         exact = self.problem.costate_jacobian
         columns = n // 2 if exact is not None else n
         self.counts.jacobian += 1
@@ -175,7 +183,7 @@ class CanonicalSystem:
             return jacobian, np.zeros((n, self.problem.n_parameters, m))
         return jacobian
 
-    def _jacobian(self, y: np.ndarray) -> np.ndarray:
+    def _jacobian(self, y: np.ndarray, t: np.ndarray) -> np.ndarray:
         n, m = y.shape
         exact = self.problem.costate_jacobian
         columns = n // 2 if exact is not None else n                  # differenced columns
@@ -183,13 +191,14 @@ class CanonicalSystem:
         perturbed = np.repeat(y[:, None, :], columns + 1, axis=1)     # (n, columns + 1, m)
         index = np.arange(columns)
         perturbed[index, index + 1, :] += steps
-        values = self._rhs(perturbed.reshape(n, -1)).reshape(n, columns + 1, m)
+        values = self._rhs(perturbed.reshape(n, -1), np.tile(t, columns + 1)).reshape(
+            n, columns + 1, m)
         jacobian = np.empty((n, n, m))
         jacobian[:, :columns] = (values[:, 1:, :] - values[:, :1, :]) / steps[None, :, :]
         if exact is not None:
             nx, scale = n // 2, self.scale
             unscaled = y * scale[:, None]
-            costate_columns = exact(unscaled[:nx].T, unscaled[nx:].T)   # (m, n, nx)
+            costate_columns = exact(unscaled[:nx].T, unscaled[nx:].T, t)   # (m, n, nx)
             jacobian[:, nx:] = (np.transpose(costate_columns, (1, 2, 0))
                                 * scale[None, nx:, None] / scale[:, None, None])
         return jacobian
@@ -229,8 +238,13 @@ def _adopt_in_worker(system: CanonicalSystem) -> None:
     _WORKER_SYSTEM.workers = 1                    # a worker evaluates its part itself
 
 
-def _evaluate_in_worker(method: str, z: np.ndarray) -> np.ndarray:
-    return getattr(_WORKER_SYSTEM, method)(z)
+def _evaluate_in_worker(method: str, z: np.ndarray, t: np.ndarray) -> np.ndarray:
+    return getattr(_WORKER_SYSTEM, method)(z, t)
+
+
+def _times(t: np.ndarray | None, y: np.ndarray) -> np.ndarray:
+    """The nodes' times as an array (m,), also when the caller had none to give."""
+    return np.full(y.shape[1], np.nan) if t is None else np.broadcast_to(t, (y.shape[1],))
 
 
 def default_workers() -> int:
@@ -320,7 +334,7 @@ def rate_scale(problem: OptimalControlProblem, t: np.ndarray, y: np.ndarray,
     """Per-component scale for :func:`solve_canonical`: the larger of max |y_i| and max |dy_i/dt|
     along a solution, and at least ``floor`` times the largest scale of its half (states or
     costates), so that a component that stays zero is not held to zero absolutely."""
-    rhs = CanonicalSystem(problem)._rhs(y)
+    rhs = CanonicalSystem(problem)._rhs(y, t)
     size = np.maximum(np.abs(y).max(axis=1), np.abs(rhs).max(axis=1))
     nx = problem.n_state
     for half in (slice(0, nx), slice(nx, 2 * nx)):

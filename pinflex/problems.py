@@ -372,7 +372,7 @@ class PointToPoint(OptimalControlProblem):
         u = np.linalg.solve(slope_tau, (tau - tau0)[..., None])[..., 0]
         return _Minimiser(slope_phi, slope_tau, g, tau, u)
 
-    def canonical(self, x: np.ndarray, costate: np.ndarray):
+    def canonical(self, x: np.ndarray, costate: np.ndarray, t: np.ndarray | None = None):
         arm, w = self.arm, self.weights
         nj, nq = arm.n_joints, arm.nq
         _, phi, dtheta, _ = self._split(x)
@@ -393,7 +393,8 @@ class PointToPoint(OptimalControlProblem):
         running = sum(self.cost_terms(x, tau).values())
         return u, f, h_x, running
 
-    def costate_jacobian(self, x: np.ndarray, costate: np.ndarray) -> np.ndarray:
+    def costate_jacobian(self, x: np.ndarray, costate: np.ndarray,
+                         t: np.ndarray | None = None) -> np.ndarray:
         """d[f; -dH/dx] / d lambda at (x, lambda), (m, 2 n_x, n_x), exactly.
 
         For fixed x the canonical right-hand side depends on lambda only through the linear g,

@@ -44,13 +44,13 @@ class Solution:
 
     def __post_init__(self) -> None:
         problem = self.problem
-        u, _, _, running = problem.canonical(self.x, self.costate)
+        u, _, _, running = problem.canonical(self.x, self.costate, self.t)
         arm = problem.arm
         nj = arm.n_joints
         self.u = u
         _, self.tau = arm.acceleration_control_batch(self.x, u)
         self.delta = self.x[:, nj:arm.nq].sum(axis=1)
-        self.hamiltonian = problem.hamiltonian(self.x, self.costate)
+        self.hamiltonian = problem.hamiltonian(self.x, self.costate, self.t)
         data = arm.create_data()
         self.rigid_tip = np.array([arm.rigid_tip(xk[:nj], data) for xk in self.x])
         self.elastic_tip = np.array([arm.elastic_tip(xk[:arm.nq], data) for xk in self.x])

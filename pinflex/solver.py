@@ -271,7 +271,7 @@ def _peaks(problem: PointToPoint, result: BVPResult) -> tuple[np.ndarray, np.nda
     """Peak |tau_i| and |dtheta_i| along a BVP solution."""
     nx, nj, nq = problem.n_state, problem.arm.n_joints, problem.arm.nq
     x, costate = result.y[:nx].T, result.y[nx:].T
-    u, *_ = problem.canonical(x, costate)
+    u, *_ = problem.canonical(x, costate, result.t)
     _, tau = problem.arm.acceleration_control_batch(x, u)
     return np.max(np.abs(tau), axis=0), np.max(np.abs(x[:, nq:nq + nj]), axis=0)
 
@@ -290,7 +290,7 @@ def _cost(problem: PointToPoint, result: BVPResult) -> float:
     t = np.linspace(0.0, problem.duration, 1201)
     y = result.interpolant(t)
     nx = problem.n_state
-    _, _, _, running = problem.canonical(y[:nx].T, y[nx:].T)
+    _, _, _, running = problem.canonical(y[:nx].T, y[nx:].T, t)
     return float(np.trapezoid(running, t))
 
 

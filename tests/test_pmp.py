@@ -19,7 +19,7 @@ class DoubleIntegrator(OptimalControlProblem):
     def __init__(self, distance: float = 1.0, duration: float = 1.0) -> None:
         self.distance, self.duration = distance, duration
 
-    def canonical(self, x, costate):
+    def canonical(self, x, costate, t=None):
         u = -0.5 * costate[:, 1:2]                     # dH/du = 2 u + lambda_v = 0
         f = np.column_stack([x[:, 1], u[:, 0]])
         h_x = np.column_stack([np.zeros(len(x)), costate[:, 0]])
@@ -37,7 +37,7 @@ class ScalarLQ(OptimalControlProblem):
     def __init__(self, a=0.5, b=1.0, q=2.0, r=0.5, x0=1.0, duration=2.0):
         self.a, self.b, self.q, self.r, self.x0, self.duration = a, b, q, r, x0, duration
 
-    def canonical(self, x, costate):
+    def canonical(self, x, costate, t=None):
         u = -self.b * costate / (2.0 * self.r)
         f = self.a * x + self.b * u
         return u, f, 2.0 * self.q * x + self.a * costate, (self.q * x**2 + self.r * u**2)[:, 0]

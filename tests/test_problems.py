@@ -214,7 +214,7 @@ def test_exact_costate_columns_of_the_jacobian_match_differences(one_mode_arm, r
     system = pinflex.pmp.CanonicalSystem(problem)
 
     def rhs(lam: np.ndarray) -> np.ndarray:
-        return system._rhs(np.vstack([x.T, lam.T])).T               # (m, 2 n_x)
+        return system._rhs(np.vstack([x.T, lam.T]), None).T         # (m, 2 n_x)
 
     numeric = np.empty((5, 16, 8))
     for j in range(8):
