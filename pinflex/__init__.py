@@ -5,6 +5,7 @@ Euler-Bernoulli beam (:mod:`pinflex.beam`) coupled into B(q) ddq + h(q, dq) = [t
 (:mod:`pinflex.arm`). See ``MODEL.md`` of the project for the conventions.
 """
 
+from . import paths
 from .arm import (
     MODELS_DIR,
     AccelerationControlDerivatives,
@@ -16,7 +17,16 @@ from .arm import (
 from .beam import EulerBernoulliBeam
 from .description import ArmParameters, write_urdf
 from .errors import ConvergenceWarning, InputError, ModelError, PinflexError
-from .problems import Joints, PointToPoint, Tip, Weights, paper_case
+from .paths import CircularArc, FunctionPath, SampledPath, TipPath
+from .problems import (
+    Joints,
+    PathTracking,
+    PathWeights,
+    PointToPoint,
+    Tip,
+    Weights,
+    paper_case,
+)
 from .simulation import Simulation, simulate
 from .solution import Solution, load_solution
 from .solver import solve
@@ -27,23 +37,30 @@ __all__ = [
     "AccelerationControlDerivatives",
     "ArmData",
     "ArmParameters",
+    "CircularArc",
     "ConvergenceWarning",
     "EulerBernoulliBeam",
     "FlexibleArm",
+    "FunctionPath",
     "InputError",
     "Joints",
     "ModelError",
+    "PathTracking",
+    "PathWeights",
     "PinflexError",
     "PointToPoint",
+    "SampledPath",
     "Simulation",
     "Solution",
     "Tip",
+    "TipPath",
     "Weights",
     "bundled_model",
     "export_html",
     "load_paper_arm",
     "load_solution",
     "paper_case",
+    "paths",
     "simulate",
     "solve",
     "write_urdf",

@@ -208,6 +208,33 @@ class FlexibleArm:
         tip = pin.updateFramePlacement(self.model, d, self.tip_frame)
         return (tip.translation + tip.rotation[:, 1] * np.sum(q[self.n_joints:]))[:2].copy()
 
+    def elastic_tip_batch(self, q: np.ndarray, data: ArmData | None = None
+                          ) -> tuple[np.ndarray, np.ndarray]:
+        """The deformed tip p_e = p_N + R_N (L_N, delta) at m configurations q (m, n): (m, 2) m,
+        and its Jacobian d p_e / d q (m, 2, n).
+
+        d p_e / d theta = zeta - R_N e_x delta (d alpha_N / d theta), alpha_N frame N's angle
+        about z; d p_e / d phi_j = R_N e_y (psi_j(L_N) = 1).
+        """
+        q = self._matrix(q, self.nq, "q")
+        d = (data or self._data).pin
+        m, nj = len(q), self.n_joints
+        theta, delta = q[:, :nj], q[:, nj:].sum(axis=1)
+        origin, rotation = np.empty((m, 3)), np.empty((m, 3, 3))
+        frame_jacobian = np.empty((m, 6, nj))
+        for k in range(m):
+            frame_jacobian[k] = pin.computeFrameJacobian(
+                self.model, d, theta[k], self.tip_frame, pin.LOCAL_WORLD_ALIGNED).reshape(6, nj)
+            placement = d.oMf[self.tip_frame]      # updated by computeFrameJacobian
+            origin[k], rotation[k] = placement.translation, placement.rotation
+        position = origin[:, :2] + rotation[:, :2, 1] * delta[:, None]
+        jacobian = np.empty((m, 2, self.nq))
+        jacobian[:, :, :nj] = (frame_jacobian[:, :2]
+                               - (rotation[:, :2, 0] * delta[:, None])[:, :, None]
+                               * frame_jacobian[:, 5][:, None, :])
+        jacobian[:, :, nj:] = rotation[:, :2, 1][:, :, None]
+        return position, jacobian
+
     def tip_deflection(self, q: np.ndarray) -> float:
         """delta = w(L_N) = sum_j phi_j (m), since psi_j(L_N) = 1."""
         q = self._vector(q, self.nq, "q")

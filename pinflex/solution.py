@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.integrate import simpson
+from scipy.integrate import cumulative_simpson, simpson
 
 from .errors import InputError, PinflexError
 
@@ -56,7 +56,7 @@ class Solution:
         self.elastic_tip = np.array([arm.elastic_tip(xk[:arm.nq], data) for xk in self.x])
         self.cost = float(simpson(running, x=self.t))
         self.cost_terms = {name: float(simpson(values, x=self.t))
-                           for name, values in problem.cost_terms(self.x, self.tau).items()}
+                           for name, values in problem.cost_terms(self.x, self.tau, self.t).items()}
 
     # ------------------------------------------------------------------ measures
     @property
@@ -110,10 +110,16 @@ class Solution:
     @property
     def hamiltonian_variation(self) -> float:
         """max |H - median H| relative to max(|median H|, J / T): H is constant on an optimum of
-        this autonomous problem, so this measures how well the necessary conditions hold."""
-        centre = float(np.median(self.hamiltonian))
+        an autonomous problem, so this measures how well the necessary conditions hold. For a
+        problem that depends on time, dH/dt = dH/dt|explicit along an optimum, and the
+        variation is that of H - int_0^t dH/dt|explicit dt instead."""
+        conserved = self.hamiltonian
+        if getattr(self.problem, "time_varying", False):
+            partial = self.problem.hamiltonian_time_partial(self.x, self.costate, self.t)
+            conserved = conserved - cumulative_simpson(partial, x=self.t, initial=0.0)
+        centre = float(np.median(conserved))
         scale = max(abs(centre), abs(self.cost) / self.t[-1], 1e-300)
-        return float(np.max(np.abs(self.hamiltonian - centre)) / scale)
+        return float(np.max(np.abs(conserved - centre)) / scale)
 
     def metrics(self) -> dict:
         """The measures as plain numbers (for tables and JSON)."""
@@ -166,7 +172,7 @@ class Solution:
 
 def load_solution(path: str | Path) -> Solution:
     """Read a solution written by :meth:`Solution.save` (the problem is rebuilt from the JSON)."""
-    from .problems import PointToPoint  # the problem kinds a file can hold
+    from .problems import problem_from_dict  # the problem kinds a file can hold
 
     path = Path(path).with_suffix(".npz")
     meta_path = path.with_suffix(".json")
@@ -179,7 +185,7 @@ def load_solution(path: str | Path) -> Solution:
         raise PinflexError(f"cannot read the solution {path}: {exc}") from None
     if meta.get("format") != FORMAT_VERSION:
         raise PinflexError(f"{meta_path}: unknown format {meta.get('format')!r}")
-    problem = PointToPoint.from_dict(meta["problem"])
+    problem = problem_from_dict(meta["problem"])
     return Solution(problem, arrays["t"], arrays["x"], arrays["costate"], arrays["parameters"],
                     converged=bool(meta["converged"]), branch=meta.get("branch", ""),
                     diagnostics=meta.get("diagnostics", {}))

@@ -124,10 +124,11 @@ def _coarse_solve(problem: PointToPoint, tol: float, max_nodes: int,
         return direct, steps
     target = problem.weights
     cap = 100.0 * target.w_tau
-    easy = replace(target, w_phi=min(target.w_phi, cap), w_v=min(target.w_v, cap))
+    easy = replace(target, **{name: min(value, cap) for name, value in vars(target).items()
+                              if name != "w_tau"})
     if easy == target:
         return direct, steps
-    say(f"  continuation from w_phi={easy.w_phi:g}, w_v={easy.w_v:g}")
+    say(f"  continuation from {_weights_text(easy)}")
     current = solve_canonical(problem.with_weights(easy), t, y, p, tol=tol, max_nodes=max_nodes)
     steps.append({"weights": vars(easy).copy(), "converged": current.success})
     if not current.success:
@@ -144,8 +145,7 @@ def _coarse_solve(problem: PointToPoint, tol: float, max_nodes: int,
                       "homotopy": trial})
         if attempt.success:
             current, s, step = attempt, trial, min(1.0, 1.5 * step)
-            say(f"  continuation {100 * s:.0f} %: w_phi={weights.w_phi:.4g}, "
-                f"w_v={weights.w_v:.4g}")
+            say(f"  continuation {100 * s:.0f} %: {_weights_text(weights)}")
         else:
             step /= 2.0
             if step < 1.0 / 64.0:
@@ -283,7 +283,11 @@ def _between(a: Weights, b: Weights, s: float) -> Weights:
             return float(np.exp((1.0 - s) * np.log(x) + s * np.log(y)))
         return (1.0 - s) * x + s * y
 
-    return Weights(mix(a.w_phi, b.w_phi), mix(a.w_tau, b.w_tau), mix(a.w_v, b.w_v))
+    return replace(a, **{name: mix(value, getattr(b, name)) for name, value in vars(a).items()})
+
+
+def _weights_text(weights: Weights) -> str:
+    return ", ".join(f"{name}={value:.4g}" for name, value in vars(weights).items())
 
 
 def _cost(problem: PointToPoint, result: BVPResult) -> float:

@@ -208,6 +208,15 @@ def test_tip_kinematics(any_arm, rng):
         [-np.sin(angle), np.cos(angle)]), atol=1e-15)
 
 
+def test_elastic_tip_batch_and_its_jacobian(any_arm, rng):
+    q = np.array([random_state(any_arm, rng)[0] for _ in range(4)])
+    position, jacobian = any_arm.elastic_tip_batch(q)
+    for k in range(len(q)):
+        np.testing.assert_allclose(position[k], any_arm.elastic_tip(q[k]), atol=1e-15)
+        np.testing.assert_allclose(jacobian[k], central_difference(any_arm.elastic_tip, q[k], 1e-7),
+                                   atol=1e-8)
+
+
 def test_paper_arm_stretched_pose_is_singular(paper_arm):
     np.testing.assert_allclose(paper_arm.rigid_tip(np.zeros(3)), [1.4, 0.0], atol=1e-15)
     singular_values = np.linalg.svd(paper_arm.tip_jacobian(np.zeros(3)), compute_uv=False)

@@ -139,10 +139,14 @@ def test_paper_cases_are_defined():
         assert case.duration == 3.0 and case.weights == pinflex.problems.PAPER_WEIGHTS[k]
         assert case.start.kind == "joints" and case.goal.kind == "tip"
     assert pinflex.paper_case(4).weights == Weights(50.0, 1.0, 50.0)
-    with pytest.raises(InputError, match="path problem"):
-        pinflex.paper_case(6)
+    for k in (5, 6, 7, 8):
+        case = pinflex.paper_case(k, formulation="elastic")
+        assert case.duration == 3.0 and case.weights == pinflex.problems.PAPER_PATH_WEIGHTS[k]
+    assert pinflex.paper_case(8, formulation="elastic").weights == pinflex.PathWeights(1, 14, 40)
     with pytest.raises(InputError, match="cases 1 to 8"):
         pinflex.paper_case(9)
+    with pytest.raises(InputError, match="formulation must be one of"):
+        pinflex.paper_case(5, formulation="rigid")
 
 
 def test_branch_candidates_cover_the_elbow_patterns(problem):
