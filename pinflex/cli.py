@@ -1,16 +1,25 @@
 """The ``pinflex`` command line.
 
+    pinflex reproduce [--out DIR] [--cases 1,2,...] [--tol T] [--modes M] [--no-html]
+                                         the paper's cases: solutions, figures, animations, tables
+    pinflex solve PROBLEM.toml [--out DIR] [--tol T] [--no-html]
+                                         a problem described in a TOML file (pinflex.problem_file)
+    pinflex animate SOLUTION [-o OUT.html] [--magnification X] [--fps F]
+                                         a saved solution as an HTML animation
     pinflex model [URDF] [--modes M]     the arm's joints, masses, beam data and frequencies
     pinflex urdf PARAMS.toml [-o OUT]    write an arm's URDF from a parameter table
 
-User errors print one line on stderr and exit with status 2.
+User errors print one line on stderr and exit with status 2; a solve that does not converge
+exits with status 1 after writing its files, with the reason on stderr. Progress goes to stderr,
+results to stdout.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+import warnings
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +27,32 @@ import pinocchio as pin
 
 from .arm import FlexibleArm, bundled_model
 from .description import ArmParameters, write_urdf
-from .errors import PinflexError
+from .errors import ConvergenceWarning, InputError, PinflexError
+from .problem_file import read_problem
+from .solution import load_solution
+from .solver import solve
+from .visualisation import export_html
+
+PROBLEM_FILE_HELP = """\
+problem file (TOML; examples/case4.toml is the paper's case 4):
+  kind = "point_to_point"        optional, the only kind so far
+  duration = 3.0                 s
+  start = {tip = [1.4, 0.0]}     m, or {joints = [0.0, 0.0, 0.0]} rad
+  goal = {tip = [1.27, 0.1]}
+  goal_angles = [...]            optional: the goal's inverse kinematics to start from, rad
+  torque_limit = 0.06            optional, N m: a number or one per joint (exact)
+  speed_limit = 0.5              optional, rad/s: a number or one per joint
+  [arm]
+  model = "paper_arm"            a bundled arm, or urdf = "arm.urdf" (relative to the file)
+  n_modes = 2                    optional; damping_ratio, gravity = [x, y, z] optional too
+  [weights]
+  w_phi = 50.0                   running cost w_phi delta^2 + w_tau |tau|^2 + w_v |dtheta|^2
+  w_tau = 1.0
+  w_v = 50.0
+"""
+DEFAULT_MAGNIFICATION = 10.0
+DEFAULT_OUT = "pinflex-results"
+PAPER_CASES = (1, 2, 3, 4, 5, 6, 7, 8)
 
 
 def _describe(arm: FlexibleArm) -> str:
@@ -76,6 +110,130 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
     return 0
 
 
+def _progress(quiet: bool) -> Callable[[str], None] | None:
+    """Progress lines on stderr (flushed at once: a run can take minutes), or none."""
+    if quiet:
+        return None
+
+    def say(line: str) -> None:
+        print(line, file=sys.stderr, flush=True)
+
+    return say
+
+
+def _folder(path: Path) -> Path:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the folder {path}: {exc.strerror or exc}") from None
+    return path
+
+
+def _check(args: argparse.Namespace) -> None:
+    """Options checked before a solve that may take minutes, not after it."""
+    if not 0.0 < args.tol < 1.0:
+        raise InputError(f"--tol must lie in (0, 1), got {args.tol:g}")
+    if not (np.isfinite(args.magnification) and args.magnification > 0.0):
+        raise InputError(f"--magnification must be a positive number, got {args.magnification:g}")
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduction import reproduce  # matplotlib is imported only by the verbs that draw
+
+    _check(args)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)  # said below, once per case
+        results = reproduce(args.out, cases=args.cases, tol=args.tol, html=not args.no_html,
+                            progress=_progress(args.quiet), n_modes=args.modes,
+                            magnification=args.magnification)
+    for entry in results["cases"]:
+        k, status = entry["case"], entry["status"]
+        if "metrics" in entry:
+            m = entry["metrics"]
+            print(f"case {k}: {status}, J = {m['cost']:.6g}, max |delta| "
+                  f"{m['max_deflection_mm']:.3f} mm, branch {m['branch']} "
+                  f"({entry['seconds']:.1f} s)")
+        else:
+            print(f"case {k}: {status} ({' '.join(entry['reason'].split())})")
+    out = Path(args.out)
+    print(f"wrote {out / 'results.md'} and {out / 'results.json'} ({results['seconds']:.1f} s)")
+    for entry in results["cases"]:
+        if entry["case"] in results["not_converged"]:
+            print(f"pinflex reproduce: case {entry['case']} did not converge: "
+                  f"{' '.join(entry['reason'].split())}", file=sys.stderr)
+    return 0 if results["converged"] else 1
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from .plots import save_figures
+
+    _check(args)
+    path = Path(args.problem)
+    problem = read_problem(path)
+    print(f"{path}: {problem.describe()}")
+    if args.check:
+        return 0
+    out = _folder(Path(args.out) if args.out else path.parent / path.stem)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)  # said below
+        solution = solve(problem, tol=args.tol, branches=not args.single_branch,
+                         progress=_progress(args.quiet))
+    npz = solution.save(out / path.stem)
+    written = [npz, npz.with_suffix(".json"), *save_figures(solution, out)]
+    if not args.no_html:
+        written.append(export_html(solution, out / f"{path.stem}.html",
+                                   magnification=args.magnification))
+    print(solution.summary())
+    print(f"wrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
+    if not solution.converged:
+        reason = solution.diagnostics.get("failure", "solve reported no reason")
+        print(f"pinflex solve: not converged (the files say so): {' '.join(reason.split())}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_animate(args: argparse.Namespace) -> int:
+    path = Path(args.solution)
+    try:
+        solution = load_solution(path)
+    except (KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, PinflexError):
+            raise
+        raise InputError(f"{path} is not a pinflex solution (or of another version): "
+                         f"{type(exc).__name__}: {exc}") from None
+    out = Path(args.output) if args.output else path.with_suffix(".html")
+    page = export_html(solution, out, magnification=args.magnification, fps=args.fps)
+    verdict = "" if solution.converged else "; the solution did NOT converge"
+    print(f"wrote {page} ({solution.t[-1] - solution.t[0]:g} s at {args.fps:g} fps, deflection "
+          f"magnified {args.magnification:g} times{verdict})")
+    return 0
+
+
+def _case_list(text: str) -> tuple[int, ...]:
+    """'1,2,4' or '1-4,6': the paper's case numbers, in order."""
+    cases: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        try:
+            if "-" in part:
+                first, last = (int(v) for v in part.split("-"))
+                numbers = list(range(first, last + 1))
+            else:
+                numbers = [int(part)]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a list of case numbers: {text!r} (e.g. 1,2,4 "
+                                             "or 1-4)") from None
+        for k in numbers:
+            if k not in PAPER_CASES:
+                raise argparse.ArgumentTypeError(f"the paper has cases 1 to 8, got {k}")
+            if k not in cases:
+                cases.append(k)
+    if not cases:
+        raise argparse.ArgumentTypeError("no case given")
+    return tuple(cases)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pinflex",
@@ -84,6 +242,69 @@ def build_parser() -> argparse.ArgumentParser:
                         version=f"pinflex {__import__('pinflex').__version__} (pinocchio "
                                 f"{pin.__version__})")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    rep = sub.add_parser(
+        "reproduce", help="solve the paper's cases and compare them with its figures",
+        description="Solve the paper's cases (1-4 point to point, 5-8 the path problem) into one "
+                    "folder: each case's solution (case<k>.npz/.json), its figures "
+                    "(figures/*.png, and the cases of each example overlaid), an HTML animation "
+                    "per case, results.json with each case's measures and results.md with them "
+                    "beside the paper's. A case not implemented yet is recorded as not "
+                    "available. Progress on stderr; exit status 1 if a case did not converge.")
+    rep.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
+                     help=f"folder to write (created; default ./{DEFAULT_OUT})")
+    rep.add_argument("--cases", type=_case_list, default=PAPER_CASES, metavar="LIST",
+                     help="the cases to solve, e.g. 1,2,4 or 1-4 (default: all, 1-8)")
+    rep.add_argument("--tol", type=float, default=1e-6,
+                     help="solve_bvp tolerance of the final solve (default 1e-6)")
+    rep.add_argument("--modes", type=int, default=None, metavar="M",
+                     help="assumed modes of the paper arm's beam (default: the bundled arm's 2)")
+    rep.add_argument("--no-html", action="store_true", help="write no HTML animations")
+    rep.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
+                     help=f"deflection magnification in the animations (default "
+                          f"{DEFAULT_MAGNIFICATION:g})")
+    rep.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    rep.set_defaults(run=_cmd_reproduce)
+
+    sol = sub.add_parser(
+        "solve", help="solve a problem described in a TOML file",
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=PROBLEM_FILE_HELP,
+        description="Solve the optimal-control problem described in PROBLEM.toml and write the\n"
+                    "solution (.npz/.json), its figures (.png) and an HTML animation. Exit status\n"
+                    "1 if the solve did not converge (the files are written all the same and say\n"
+                    "so), 2 for an error in the file.")
+    sol.add_argument("problem", metavar="PROBLEM.toml", help="the problem file")
+    sol.add_argument("--out", metavar="DIR",
+                     help="folder to write (default: beside the file, named after it)")
+    sol.add_argument("--tol", type=float, default=1e-6,
+                     help="solve_bvp tolerance of the final solve (default 1e-6)")
+    sol.add_argument("--no-html", action="store_true", help="write no HTML animation")
+    sol.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
+                     help=f"deflection magnification in the animation (default "
+                          f"{DEFAULT_MAGNIFICATION:g})")
+    sol.add_argument("--single-branch", action="store_true",
+                     help="solve from the goal's own inverse kinematics only (goal_angles, or the "
+                          "one nearest the start) instead of one guess per elbow branch: faster, "
+                          "but it may miss the cheapest optimum")
+    sol.add_argument("--check", action="store_true",
+                     help="read and check the file, print the problem it describes, and stop")
+    sol.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    sol.set_defaults(run=_cmd_solve)
+
+    anim = sub.add_parser(
+        "animate", help="write a saved solution as an HTML animation",
+        description="Write a solution saved by pinflex (SOLUTION.npz with its .json, as "
+                    "'pinflex solve' and 'pinflex reproduce' write them) as a self-contained "
+                    "HTML page animating the arm (meshcat's viewer, no server needed).")
+    anim.add_argument("solution", metavar="SOLUTION[.npz|.json]", help="the saved solution")
+    anim.add_argument("-o", "--output", metavar="OUT.html",
+                      help="page to write (default: beside the solution, .html)")
+    anim.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
+                      help=f"factor on the beam's deflection in the drawing (default "
+                           f"{DEFAULT_MAGNIFICATION:g})")
+    anim.add_argument("--fps", type=float, default=30.0,
+                      help="keyframes per second of motion time (default 30)")
+    anim.set_defaults(run=_cmd_animate)
 
     model = sub.add_parser("model", help="print an arm's joints, masses, beam data and frequencies",
                            description="Print an arm's joints, masses, beam data and natural "
@@ -112,6 +333,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = " ".join(str(exc).split())  # one line, whatever the exception holds
         print(f"pinflex {args.command}: error: {message}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"pinflex {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

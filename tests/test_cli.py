@@ -1,8 +1,15 @@
-"""The ``pinflex`` command line: ``model`` and ``urdf``, their output and their user errors."""
+"""The ``pinflex`` command line: each verb, its output and its user errors.
+
+The verbs that solve run on the paper arm with one mode at tol 1e-3 (a few seconds each).
+"""
 
 from __future__ import annotations
 
+import contextlib
+import copy
+import io
 import itertools
+import json
 import re
 import subprocess
 import sys
@@ -11,10 +18,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import pinflex
+import pinflex.cli as cli
 from pinflex import FlexibleArm, bundled_model
 from pinflex.cli import main
+from pinflex.plots import FIGURES
 
-MODELS = Path(__file__).resolve().parent.parent / "models"
+ROOT = Path(__file__).resolve().parent.parent
+MODELS = ROOT / "models"
+EXAMPLE = ROOT / "examples" / "case4.toml"
+FIGURE_NAMES = [name for name in FIGURES if name != "tracking_error"]
 PAPER_TABLE = MODELS / "paper_arm.toml"
 # a row of the modes table: index, beta L, omega, f, a_j, b_j, Mphi_jj
 MODE_ROW = re.compile(r"^\s+(\d+)\s+(\d+\.\d{6})\s+(\d+\.\d{4})\s+\d+\.\d{4}(\s+-?\d+\.\d{5}){3}$",
@@ -35,6 +48,16 @@ def user_error(capsys: pytest.CaptureFixture[str], command: str, *argv: str) -> 
     lines = err.splitlines()
     assert len(lines) == 1, err
     assert lines[0].startswith(f"pinflex {command}: error: ")
+    return lines[0]
+
+
+def user_error_allowing_output(capsys: pytest.CaptureFixture[str], command: str, *argv: str) -> str:
+    """As :func:`user_error`, for a failure after the command has printed what it read."""
+    status = main([command, *argv])
+    _, err = capsys.readouterr()
+    assert status == 2
+    lines = err.splitlines()
+    assert len(lines) == 1, err
     return lines[0]
 
 
@@ -165,12 +188,304 @@ def test_urdf_missing_table(capsys: pytest.CaptureFixture[str], tmp_path: Path) 
 
 
 # ---------------------------------------------------------------------------------------------
+# pinflex reproduce
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, str, str]:
+    """``pinflex reproduce --cases 4 --tol 1e-3 --modes 1``, run once: (folder, status, out, err)
+    (capsys is per test: the output is captured by hand)."""
+    folder = tmp_path_factory.mktemp("reproduce") / "results"
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        status = main(["reproduce", "--out", str(folder), "--cases", "4", "--tol", "1e-3",
+                       "--modes", "1"])
+    return folder, status, out.getvalue(), err.getvalue()
+
+
+def test_reproduce_writes_the_folder(reproduced: tuple[Path, int, str, str]) -> None:
+    folder, status, out, _ = reproduced
+    assert status == 0
+    for name in ("case4.npz", "case4.json", "case4.html", "results.json", "results.md",
+                 *(f"figures/case4_{figure}.png" for figure in FIGURE_NAMES)):
+        assert (folder / name).is_file(), name
+    assert not (folder / "figures" / "cases1-4_overview.png").exists()   # one case: no overlay
+    lines = out.splitlines()
+    assert re.fullmatch(r"case 4: converged, J = 14\.6\d*, max \|delta\| 9\.5\d\d mm, branch \+\+ "
+                        r"\(\d+\.\d s\)", lines[0]), lines[0]
+    assert lines[1].startswith(f"wrote {folder / 'results.md'} and {folder / 'results.json'} (")
+
+
+def test_reproduce_results_json_has_the_metrics(reproduced: tuple[Path, int, str, str]) -> None:
+    folder = reproduced[0]
+    results = json.loads((folder / "results.json").read_text())
+    assert results["settings"] == {"cases": [4], "tol": 1e-3, "n_modes": 1, "html": True,
+                                   "magnification": 10.0,
+                                   "arm": str(bundled_model("paper_arm"))}
+    (entry,) = results["cases"]
+    assert entry["case"] == 4 and entry["status"] == "converged"
+    assert entry["weights"] == {"w_phi": 50.0, "w_tau": 1.0, "w_v": 50.0}
+    saved = pinflex.load_solution(folder / "case4")
+    assert entry["metrics"] == json.loads(json.dumps(saved.metrics()))
+    assert entry["paper"]["max_torque_Nm"] == [0.055, 0.020, 0.046]
+    assert entry["files"]["html"] == "case4.html"
+    assert results["converged"] is True and results["not_converged"] == []
+    assert entry["seconds"] >= entry["seconds_solve"] > 0
+
+
+def test_reproduce_results_md_has_the_table(reproduced: tuple[Path, int, str, str]) -> None:
+    folder = reproduced[0]
+    markdown = (folder / "results.md").read_text()
+    metrics = json.loads((folder / "results.json").read_text())["cases"][0]["metrics"]
+    assert "with 1 mode, solve_bvp tol 0.001" in markdown
+    assert "| case | measure | pinflex | paper |" in markdown
+    speeds = ", ".join(f"{v:.3f}" for v in metrics["max_speed_rad_s"])
+    assert f"| 4 | J | {metrics['cost']:.6g} | – |" in markdown
+    assert f"|  | max \\|dtheta_i\\| rad/s | {speeds} | 0.15, 0.4, 0.38 |" in markdown
+    assert "|  | max \\|tau_i\\| N m | " in markdown and " | 0.055, 0.02, 0.046 |" in markdown
+    assert "animation `case4.html`" in markdown and "magnified 10 times" in markdown
+
+
+def test_reproduce_progress_names_the_case_the_step_and_the_time(
+        reproduced: tuple[Path, int, str, str]) -> None:
+    err = reproduced[3]
+    lines = err.splitlines()
+    assert all(line.startswith("case 4 [") or line.startswith("all done in ") for line in lines), err
+    assert any("guess on branch ++: coarse solve (tol 0.01)" in line for line in lines)
+    assert any("refining to tol 0.001" in line for line in lines)
+    assert re.search(r"^case 4 \[ *\d+\.\d s\] converged; solve \d+\.\d s, files \d+\.\d s$", err,
+                     re.MULTILINE)
+
+
+def test_reproduce_help(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["reproduce", "--help"])
+    assert info.value.code == 0
+    out = capsys.readouterr().out
+    for option in ("--out DIR", "--cases LIST", "--tol TOL", "--modes M", "--no-html",
+                   "pinflex-results", "not available"):
+        assert option in out, option
+
+
+def test_reproduce_bad_modes(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    line = user_error(capsys, "reproduce", "--modes", "0", "--out", str(tmp_path / "r"))
+    assert line == "pinflex reproduce: error: n_modes must be an integer >= 1, got 0"
+    assert not (tmp_path / "r").exists()
+
+
+def test_reproduce_bad_tol(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    line = user_error(capsys, "reproduce", "--tol", "0", "--out", str(tmp_path / "r"))
+    assert line == "pinflex reproduce: error: --tol must lie in (0, 1), got 0"
+
+
+def test_reproduce_unwritable_folder(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    (tmp_path / "file").write_text("")
+    line = user_error(capsys, "reproduce", "--out", str(tmp_path / "file" / "r"), "--cases", "4")
+    assert line.startswith(f"pinflex reproduce: error: cannot create the folder {tmp_path / 'file' / 'r'}")
+
+
+# ---------------------------------------------------------------------------------------------
+# pinflex solve
+# ---------------------------------------------------------------------------------------------
+
+SMALL_PROBLEM = EXAMPLE.read_text().replace("n_modes = 2 ", "n_modes = 1 ")
+
+
+def small_problem(folder: Path, text: str = SMALL_PROBLEM, name: str = "small.toml") -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, str, str]:
+    """``pinflex solve small.toml --tol 1e-3 --single-branch``, the case-4 file on a 1-mode arm,
+    with the default output folder: (folder, status, out, err)."""
+    path = small_problem(tmp_path_factory.mktemp("solve"))
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        status = main(["solve", str(path), "--tol", "1e-3", "--single-branch"])
+    return path.parent / "small", status, out.getvalue(), err.getvalue()
+
+
+def test_solve_writes_solution_figures_and_animation(solved: tuple[Path, int, str, str]) -> None:
+    folder, status, out, err = solved
+    assert status == 0, err
+    names = ["small.npz", "small.json", *(f"{f}.png" for f in FIGURE_NAMES), "small.html"]
+    assert sorted(p.name for p in folder.iterdir()) == sorted(names)
+    lines = out.splitlines()
+    assert lines[0].startswith(f"{folder.parent / 'small.toml'}: point to point in 3 s, weights "
+                               "w_phi=50, w_tau=1, w_v=50")
+    assert lines[1].startswith("converged, branch ++: J = 14.6")
+    assert lines[2] == f"wrote {len(names)} files to {folder}: " + ", ".join(names)
+    saved = pinflex.load_solution(folder / "small")
+    assert saved.converged and saved.problem.arm.n_modes == 1
+    assert "guess on branch ++: coarse solve" in err and "branch +-" not in err   # one branch
+
+
+def test_solve_not_converged_exits_1_and_writes_the_files(
+        capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+        solved: tuple[Path, int, str, str]) -> None:
+    good = pinflex.load_solution(solved[0] / "small")
+
+    def solve(problem, tol, branches, progress):
+        bad = copy.copy(good)
+        bad.converged = False
+        bad.diagnostics = {"failure": "the refinement to tol did not converge: test"}
+        return bad
+
+    monkeypatch.setattr(cli, "solve", solve)
+    path = small_problem(tmp_path)
+    status = main(["solve", str(path), "--out", str(tmp_path / "out"), "--no-html"])
+    out, err = capsys.readouterr()
+    assert status == 1
+    assert err.splitlines() == ["pinflex solve: not converged (the files say so): the refinement "
+                                "to tol did not converge: test"]
+    assert "NOT CONVERGED" in out
+    assert json.loads((tmp_path / "out" / "small.json").read_text())["converged"] is False
+    assert (tmp_path / "out" / "overview.png").is_file()
+    assert not (tmp_path / "out" / "small.html").exists()
+
+
+def test_solve_the_example_is_the_papers_case_4(capsys: pytest.CaptureFixture[str],
+                                                 monkeypatch: pytest.MonkeyPatch,
+                                                 tmp_path: Path) -> None:
+    """``pinflex solve examples/case4.toml`` solves paper_case(4) (the solve itself is stopped)."""
+    seen = []
+
+    def solve(problem, tol, branches, progress):
+        seen.append((problem, tol, branches))
+        raise pinflex.InputError("stopped by the test")
+
+    monkeypatch.setattr(cli, "solve", solve)
+    line = user_error_allowing_output(capsys, "solve", str(EXAMPLE), "--out", str(tmp_path))
+    assert line == "pinflex solve: error: stopped by the test"
+    ((problem, tol, branches),) = seen
+    assert problem.to_dict() == pinflex.paper_case(4).to_dict()
+    assert (tol, branches) == (1e-6, True)
+
+
+def test_solve_check_only_reads_the_file(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, err = run(capsys, "solve", str(EXAMPLE), "--check")
+    assert (status, err) == (0, "")
+    assert out == f"{EXAMPLE}: {pinflex.paper_case(4).describe()}\n"
+
+
+def test_solve_missing_file(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    line = user_error(capsys, "solve", str(tmp_path / "absent.toml"))
+    assert line == f"pinflex solve: error: problem file not found: {tmp_path / 'absent.toml'}"
+    assert not (tmp_path / "absent").exists()
+
+
+def test_solve_malformed_toml(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = small_problem(tmp_path, SMALL_PROBLEM.replace("w_tau = 1.0", "w_tau 1.0"))
+    line = user_error(capsys, "solve", str(path))
+    line_number = SMALL_PROBLEM.splitlines().index(
+        next(row for row in SMALL_PROBLEM.splitlines() if row.startswith("w_tau"))) + 1
+    assert line == (f"pinflex solve: error: {path}: malformed TOML: Expected '=' after a key in a "
+                    f"key/value pair (at line {line_number}, column 7)")
+
+
+def test_solve_unknown_key(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = small_problem(tmp_path, SMALL_PROBLEM.replace("[weights]", "[weights]\nw_e = 40.0"))
+    line = user_error(capsys, "solve", str(path))
+    assert line == (f"pinflex solve: error: {path}: unknown key 'w_e' in [weights] (allowed: "
+                    "w_phi, w_tau, w_v)")
+    assert not (tmp_path / "small").exists()
+
+
+def test_solve_wrong_type(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = small_problem(tmp_path, SMALL_PROBLEM.replace("n_modes = 1", "n_modes = 'one'"))
+    line = user_error(capsys, "solve", str(path))
+    assert line == f"pinflex solve: error: {path}: 'arm.n_modes' must be an integer, got 'one' (a string)"
+
+
+def test_solve_unreachable_goal(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = small_problem(tmp_path, SMALL_PROBLEM.replace("[1.27, 0.1]", "[1.27, 0.7]"))
+    line = user_error(capsys, "solve", str(path))
+    assert line.startswith(f"pinflex solve: error: {path}: goal tip position ")
+    assert "is out of reach: 1.45 m from the base, the arm reaches 1.4 m" in line
+
+
+def test_solve_path_kind_is_not_supported_yet(capsys: pytest.CaptureFixture[str],
+                                              tmp_path: Path) -> None:
+    path = small_problem(tmp_path, SMALL_PROBLEM.replace('kind = "point_to_point"', 'kind = "path"'))
+    line = user_error(capsys, "solve", str(path))
+    assert line == (f"pinflex solve: error: {path}: kind 'path' (the path problem, with a [path] "
+                    "table) is not supported yet (supported: point_to_point)")
+
+
+def test_solve_help_shows_the_file_format(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["solve", "--help"])
+    assert info.value.code == 0
+    out = capsys.readouterr().out
+    for text in ("PROBLEM.toml", "--out DIR", "--tol TOL", "--no-html", "start = {tip = [1.4, 0.0]}",
+                 "[weights]", "torque_limit", 'model = "paper_arm"'):
+        assert text in out, text
+
+
+# ---------------------------------------------------------------------------------------------
+# pinflex animate
+# ---------------------------------------------------------------------------------------------
+
+
+def test_animate_a_saved_solution(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                  solved: tuple[Path, int, str, str]) -> None:
+    page = tmp_path / "pages" / "motion.html"
+    status, out, err = run(capsys, "animate", str(solved[0] / "small.json"), "-o", str(page),
+                           "--magnification", "5", "--fps", "10")
+    assert (status, err) == (0, "")
+    assert out == f"wrote {page} (3 s at 10 fps, deflection magnified 5 times)\n"
+    text = page.read_text()
+    assert re.search(r"<title>pinflex: [^<]*, 3 s, deflection x5</title>", text)
+    manifest = json.loads(re.search(r'id="pinflex-scene">(.*?)</script>', text, re.S).group(1))
+    assert manifest["magnification"] == 5.0
+
+
+def test_animate_default_output_is_beside_the_solution(capsys: pytest.CaptureFixture[str],
+                                                       tmp_path: Path,
+                                                       solved: tuple[Path, int, str, str]) -> None:
+    for suffix in (".npz", ".json"):
+        (tmp_path / f"motion{suffix}").write_bytes((solved[0] / f"small{suffix}").read_bytes())
+    status, out, _ = run(capsys, "animate", str(tmp_path / "motion.npz"))
+    assert status == 0
+    assert out == f"wrote {tmp_path / 'motion.html'} (3 s at 30 fps, deflection magnified 10 times)\n"
+
+
+def test_animate_missing_solution(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    line = user_error(capsys, "animate", str(tmp_path / "absent.npz"))
+    assert line == (f"pinflex animate: error: no saved solution at {tmp_path / 'absent.npz'} "
+                    "(needs absent.npz and absent.json)")
+
+
+def test_animate_not_a_solution(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                solved: tuple[Path, int, str, str]) -> None:
+    (tmp_path / "other.npz").write_bytes((solved[0] / "small.npz").read_bytes())
+    (tmp_path / "other.json").write_text(json.dumps({"format": 1, "problem": {}}))
+    line = user_error(capsys, "animate", str(tmp_path / "other.json"))
+    assert line.startswith(f"pinflex animate: error: {tmp_path / 'other.json'} is not a pinflex "
+                           "solution")
+
+
+def test_animate_bad_fps(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                         solved: tuple[Path, int, str, str]) -> None:
+    line = user_error(capsys, "animate", str(solved[0] / "small.npz"), "-o",
+                      str(tmp_path / "x.html"), "--fps", "0")
+    assert "fps" in line and not (tmp_path / "x.html").exists()
+
+
+# ---------------------------------------------------------------------------------------------
 # argparse and the module entry point
 # ---------------------------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("argv", [["frobnicate"], [], ["model", "--modes", "many"],
-                                  ["urdf"], ["model", "--colour"]])
+                                  ["urdf"], ["model", "--colour"], ["solve"], ["animate"],
+                                  ["reproduce", "--cases", "9"], ["reproduce", "--cases", "1,x"],
+                                  ["reproduce", "--tol", "fine"], ["solve", "a.toml", "--colour"]])
 def test_usage_errors_exit_2(capsys: pytest.CaptureFixture[str], argv: list[str]) -> None:
     with pytest.raises(SystemExit) as info:
         main(argv)
