@@ -17,16 +17,9 @@ from .arm import (
 from .beam import EulerBernoulliBeam
 from .description import ArmParameters, write_urdf
 from .errors import ConvergenceWarning, InputError, ModelError, PinflexError
+from .path_problems import PathConstrained, PathTracking, PathWeights
 from .paths import CircularArc, FunctionPath, SampledPath, TipPath
-from .problems import (
-    Joints,
-    PathTracking,
-    PathWeights,
-    PointToPoint,
-    Tip,
-    Weights,
-    paper_case,
-)
+from .problems import Joints, PointToPoint, Tip, Weights, paper_case
 from .simulation import Simulation, simulate
 from .solution import Solution, load_solution
 from .solver import solve
@@ -45,6 +38,7 @@ __all__ = [
     "InputError",
     "Joints",
     "ModelError",
+    "PathConstrained",
     "PathTracking",
     "PathWeights",
     "PinflexError",

@@ -235,6 +235,67 @@ class FlexibleArm:
         jacobian[:, :, nj:] = rotation[:, :2, 1][:, :, None]
         return position, jacobian
 
+    def rigid_tip_motion_batch(self, theta: np.ndarray, dtheta: np.ndarray, ddtheta: np.ndarray,
+                               data: ArmData | None = None, derivatives: bool = False
+                               ) -> dict[str, np.ndarray]:
+        """The rigid tip's position, velocity and (classical) acceleration at m joint states.
+
+        theta, dtheta, ddtheta (m, N). Returns, in the base XY plane, 'position' sigma (m, 2)
+        m, 'jacobian' zeta (m, 2, N), 'velocity' zeta dtheta (m, 2) m/s, 'acceleration'
+        zeta ddtheta + dzeta/dt dtheta (m, 2) m/s^2; with ``derivatives`` also
+        'velocity_dtheta', 'acceleration_dtheta' and 'acceleration_ddtheta' (each (m, 2, N);
+        d acceleration / d ddtheta = zeta).
+
+        Pinocchio gives the tip frame's spatial motion and its derivatives in the LOCAL frame;
+        the classical acceleration adds omega x v there, and the rotation R(alpha) to the base,
+        alpha the frame's angle about z, adds dR/dalpha x (d alpha / d theta) to each derivative.
+        """
+        model, d = self.model, (data or self._data).pin
+        m, nj = len(theta), self.n_joints
+        frame, local, shape = self.tip_frame, pin.LOCAL, (6, nj)
+        origin, rotation = np.empty((m, 3)), np.empty((m, 3, 3))
+        velocity, acceleration = np.empty((m, 6)), np.empty((m, 6))
+        jacobian = np.empty((m, 6, nj))
+        if derivatives:
+            v_dq, a_dq, a_dv = (np.empty((m, 6, nj)) for _ in range(3))
+        for k in range(m):
+            if derivatives:
+                pin.computeForwardKinematicsDerivatives(model, d, theta[k], dtheta[k], ddtheta[k])
+                parts = pin.getFrameAccelerationDerivatives(model, d, frame, local)
+                v_dq[k] = parts[0].reshape(shape)
+                a_dq[k] = parts[1].reshape(shape)
+                a_dv[k] = parts[2].reshape(shape)
+                jacobian[k] = parts[3].reshape(shape)
+            else:
+                jacobian[k] = pin.computeFrameJacobian(model, d, theta[k], frame,
+                                                       local).reshape(shape)
+                pin.forwardKinematics(model, d, theta[k], dtheta[k], ddtheta[k])
+            velocity[k] = pin.getFrameVelocity(model, d, frame, local).vector
+            acceleration[k] = pin.getFrameAcceleration(model, d, frame, local).vector
+            placement = pin.updateFramePlacement(model, d, frame)
+            origin[k], rotation[k] = placement.translation, placement.rotation
+        planar = rotation[:, :2, :2]                  # R(alpha) in the plane
+        v, omega = velocity[:, :2], velocity[:, 5:6]
+        classical = acceleration[:, :2] + omega * _perpendicular(v)       # a + omega x v
+        motion = {"position": origin[:, :2],
+                  "jacobian": planar @ jacobian[:, :2],
+                  "velocity": np.einsum("kij,kj->ki", planar, v),
+                  "acceleration": np.einsum("kij,kj->ki", planar, classical)}
+        if not derivatives:
+            return motion
+        turn = jacobian[:, 5:6]                       # d alpha / d theta, (m, 1, N)
+
+        def classical_partial(d_acceleration: np.ndarray, d_velocity: np.ndarray) -> np.ndarray:
+            d_omega, d_v = d_velocity[:, 5:6], d_velocity[:, :2]
+            return (d_acceleration[:, :2] + d_omega * _perpendicular(v)[..., None]
+                    + omega[..., None] * _perpendicular(d_v))
+
+        motion["velocity_dtheta"] = planar @ (v_dq[:, :2] + _perpendicular(v)[..., None] * turn)
+        motion["acceleration_dtheta"] = planar @ (classical_partial(a_dq, v_dq)
+                                                  + _perpendicular(classical)[..., None] * turn)
+        motion["acceleration_ddtheta"] = planar @ classical_partial(a_dv, jacobian)
+        return motion
+
     def tip_deflection(self, q: np.ndarray) -> float:
         """delta = w(L_N) = sum_j phi_j (m), since psi_j(L_N) = 1."""
         q = self._vector(q, self.nq, "q")
@@ -577,6 +638,11 @@ class FlexibleArm:
     def __repr__(self) -> str:
         return (f"FlexibleArm({self.model.name!r}, {self.n_joints} joints, {self.n_modes} modes, "
                 f"flexible link {self.flexible_link!r})")
+
+
+def _perpendicular(vector: np.ndarray) -> np.ndarray:
+    """e_z x v for planar vectors v (..., 2, ...) with the components on axis 1: (-v_y, v_x)."""
+    return np.stack([-vector[:, 1], vector[:, 0]], axis=1)
 
 
 def _float_array(value: object, name: str) -> np.ndarray:

@@ -265,8 +265,15 @@ def path_from_dict(description: dict) -> TipPath:
     raise InputError(f"unknown path kind {kind!r}: expected 'circular_arc' or 'sampled'")
 
 
-def paper_path(duration: float = 3.0) -> CircularArc:
+def paper_path(duration: float = 3.0, start_angle: float = 0.0) -> CircularArc:
     """The paper's example 2 (MODEL.md section 6): the circle of radius 0.1 m about (1.3, 0),
     from (1.4, 0) counter-clockwise to the polar angle of (1.27, 0.1), atan2(0.1, -0.03) (the
-    paper's end point lies 4 mm off its own circle; the arc ends on the circle)."""
-    return CircularArc.through((1.3, 0.0), (1.4, 0.0), (1.27, 0.1), duration)
+    paper's end point lies 4 mm off its own circle; the arc ends on the circle).
+
+    ``start_angle`` (rad, about the circle's centre) starts the arc later along the circle: the
+    paper's start is the arm's stretched, singular pose, which the constrained formulation
+    cannot start from (see :class:`pinflex.PathConstrained`)."""
+    end_angle = float(np.arctan2(0.1, -0.03))
+    if not (isinstance(start_angle, int | float) and 0.0 <= start_angle < end_angle):
+        raise InputError(f"start_angle must lie in [0, {end_angle:.4f}) rad, got {start_angle!r}")
+    return CircularArc((1.3, 0.0), 0.1, float(start_angle), end_angle, duration)

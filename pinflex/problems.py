@@ -40,15 +40,12 @@ import numpy as np
 
 from .arm import FlexibleArm, load_paper_arm
 from .errors import InputError
-from .paths import TipPath, paper_path, path_from_dict
+from .paths import paper_path
 from .pmp import OptimalControlProblem
 
 __all__ = [
-    "PAPER_PATH_WEIGHTS",
     "PAPER_WEIGHTS",
     "Joints",
-    "PathTracking",
-    "PathWeights",
     "PointToPoint",
     "ResolvedEnd",
     "Tip",
@@ -92,23 +89,11 @@ class Weights:
     w_v: float
 
     def __post_init__(self) -> None:
-        _check_weights(self)
+        check_weights(self)
 
 
-@dataclass(frozen=True)
-class PathWeights:
-    """Weights of the path problem's running cost (paper Eq. 44, w_x = w_y = w_e):
-    w_phi (1/m^2), w_tau (1/(N m)^2), w_e (1/m^2)."""
-
-    w_phi: float
-    w_tau: float
-    w_e: float
-
-    def __post_init__(self) -> None:
-        _check_weights(self)
-
-
-def _check_weights(weights: Weights | PathWeights) -> None:
+def check_weights(weights: object) -> None:
+    """Every weight of a weights dataclass finite and >= 0, and w_tau > 0."""
     for name in weights.__dataclass_fields__:
         value = getattr(weights, name)
         if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0.0):
@@ -354,7 +339,7 @@ class PointToPoint(OptimalControlProblem):
                 return Tip(*value["tip"])
             return Joints(*value["joints"])
 
-        arm = _arm_from_dict(description["arm"])
+        arm = arm_from_dict(description["arm"])
         return cls(arm, end(description["start"]), end(description["goal"]),
                    description["duration"], Weights(**description["weights"]),
                    goal_angles=np.array(description["goal_angles"]),
@@ -561,138 +546,7 @@ class PointToPoint(OptimalControlProblem):
         return t, y, np.zeros(self.n_parameters)
 
 
-class PathTracking(PointToPoint):
-    r"""Rest-to-rest motion along a desired tip path sigma_d(t) with the **elastic** tip
-    tracked in the cost, no kinematic constraint (beyond the paper):
-
-    .. math::  \Omega = w_\phi \delta^2 + w_\tau |\tau|^2 + w_e |p_e(q) - \sigma_d(t)|^2,
-
-    u = ddtheta in full (N controls), so the arm may lead the rigid tip to cancel the
-    deflection. The ends are the path's: its start and end as tip positions, at rest and
-    undeformed, the end's joint angles free on their self-motion manifold (transversality, as
-    in :class:`PointToPoint`). The problem depends on time through sigma_d: H is not constant
-    but obeys dH/dt = dH/dt|explicit = -2 w_e (p_e - sigma_d) . dsigma_d/dt
-    (:meth:`hamiltonian_time_partial`).
-
-    Parameters as :class:`PointToPoint`, with ``path`` (a :class:`pinflex.paths.TipPath`, whose
-    duration is the motion's) in place of start, goal and duration, and
-    :class:`PathWeights`.
-    """
-
-    time_varying = True
-    _weights_type = PathWeights
-
-    @staticmethod
-    def _default_weights() -> PathWeights:
-        return PathWeights(1.0, 1.0, 1.0)
-
-    def __init__(self, arm: FlexibleArm, path: TipPath, weights: PathWeights | None = None,
-                 goal_angles: np.ndarray | None = None,
-                 torque_limit: float | np.ndarray | None = None,
-                 torque_smoothing: float = 0.0,
-                 speed_limit: float | np.ndarray | None = None,
-                 speed_barrier: float = 1e-3, speed_penalty: float = 1e3) -> None:
-        if not isinstance(path, TipPath):
-            raise InputError(f"path must be a pinflex.paths.TipPath, got {type(path).__name__}")
-        self.path = path
-        super().__init__(arm, Tip(*path.start), Tip(*path.end), path.duration, weights,
-                         goal_angles=goal_angles, torque_limit=torque_limit,
-                         torque_smoothing=torque_smoothing, speed_limit=speed_limit,
-                         speed_barrier=speed_barrier, speed_penalty=speed_penalty)
-
-    def _arguments(self) -> dict:
-        arguments = super()._arguments()
-        for name in ("start", "goal", "duration"):
-            del arguments[name]
-        return dict(arguments, path=self.path)
-
-    def desired_tip(self, t: np.ndarray) -> np.ndarray:
-        """sigma_d(t), (m, 2) m."""
-        return self.path.position(np.atleast_1d(t))
-
-    def tracking_error(self, x: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """e = p_e(q) - sigma_d(t) (m, 2) m and d e / d q (m, 2, n)."""
-        if t is None:
-            raise InputError("a path problem depends on time: pass the times t")
-        position, jacobian = self.arm.elastic_tip_batch(x[:, :self.arm.nq], self._data)
-        return position - self.path.position(t), jacobian
-
-    def _state_cost_gradient(self, x: np.ndarray, t: np.ndarray | None) -> np.ndarray:
-        nj, nq = self.arm.n_joints, self.arm.nq
-        gradient = np.zeros_like(x)
-        gradient[:, nj:nq] = 2.0 * self.weights.w_phi * x[:, nj:nq].sum(axis=1)[:, None]
-        error, jacobian = self.tracking_error(x, t)
-        gradient[:, :nq] += 2.0 * self.weights.w_e * np.einsum("ki,kij->kj", error, jacobian)
-        if self.speed_limit is not None:
-            gradient[:, nq:nq + nj] += self._speed_barrier(x[:, nq:nq + nj])[1]
-        return gradient
-
-    def cost_terms(self, x: np.ndarray, tau: np.ndarray,
-                   t: np.ndarray | None = None) -> dict[str, np.ndarray]:
-        """The running cost's terms (deflection, torque, tracking) along a trajectory, (m,)."""
-        w = self.weights
-        nj, nq = self.arm.n_joints, self.arm.nq
-        error, _ = self.tracking_error(x, t)
-        terms = {"deflection": w.w_phi * x[:, nj:nq].sum(axis=1) ** 2,
-                 "torque": w.w_tau * np.sum(tau**2, axis=1),
-                 "tracking": w.w_e * np.sum(error**2, axis=1)}
-        if self.speed_limit is not None:
-            terms["speed_barrier"] = self._speed_barrier(x[:, nq:nq + nj])[0].sum(axis=1)
-        return terms
-
-    def hamiltonian_time_partial(self, x: np.ndarray, costate: np.ndarray,
-                                 t: np.ndarray) -> np.ndarray:
-        """dH/dt at fixed x, lambda, u: -2 w_e e . dsigma_d/dt, (m,)."""
-        error, _ = self.tracking_error(x, t)
-        return -2.0 * self.weights.w_e * np.sum(error * self.path.velocity(t), axis=1)
-
-    def describe(self) -> str:
-        w = self.weights
-        limit = "" if self.torque_limit is None else f", |tau| <= {self.torque_limit.tolist()} N m"
-        return (f"elastic-tip tracking of {self.path!r}, weights w_phi={w.w_phi:g}, "
-                f"w_tau={w.w_tau:g}, w_e={w.w_e:g}{limit}; start ({self.start.note}), goal "
-                f"({self.goal.note})")
-
-    def to_dict(self) -> dict:
-        description = super().to_dict()
-        for name in ("start", "goal", "duration"):
-            del description[name]
-        return dict(description, kind="path_tracking", path=self.path.to_dict())
-
-    @classmethod
-    def from_dict(cls, description: dict) -> PathTracking:
-        arm = _arm_from_dict(description["arm"])
-        return cls(arm, path_from_dict(description["path"]), PathWeights(**description["weights"]),
-                   goal_angles=np.array(description["goal_angles"]),
-                   torque_limit=description["torque_limit"],
-                   torque_smoothing=description["torque_smoothing"],
-                   speed_limit=description.get("speed_limit"),
-                   speed_barrier=description.get("speed_barrier", 1e-3),
-                   speed_penalty=description.get("speed_penalty", 1e3))
-
-    def initial_guess(self, n_nodes: int = 101) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(t, y, p): the rigid tip on the path (inverse kinematics at each node, drawn from
-        the start's angles to the goal's by the path's own progress), no deflection, zero
-        costates; the point-to-point guess where the inverse kinematics fails."""
-        t = np.linspace(0.0, self.duration, n_nodes)
-        points = self.path.position(t)
-        progress = np.linalg.norm(np.diff(points, axis=0), axis=1).cumsum()
-        progress = np.concatenate([[0.0], progress / max(progress[-1], 1e-300)])
-        theta = np.empty((n_nodes, self.arm.n_joints))
-        for k in range(n_nodes):
-            reference = (1.0 - progress[k]) * self.start.theta + progress[k] * self.goal.theta
-            solution = inverse_kinematics(self.arm, points[k], reference)
-            if solution is None:
-                return super().initial_guess(n_nodes)
-            theta[k] = solution
-        nj, nq = self.arm.n_joints, self.arm.nq
-        y = np.zeros((2 * self.n_state, n_nodes))
-        y[:nj] = theta.T
-        y[nq:nq + nj] = np.gradient(theta, t, axis=0, edge_order=2).T
-        return t, y, np.zeros(self.n_parameters)
-
-
-def _arm_from_dict(arm_info: dict) -> FlexibleArm:
+def arm_from_dict(arm_info: dict) -> FlexibleArm:
     return FlexibleArm.from_urdf(arm_info["urdf"], n_modes=arm_info["n_modes"],
                                  damping_ratio=arm_info["damping_ratio"],
                                  gravity=tuple(arm_info["gravity"]))
@@ -700,7 +554,10 @@ def _arm_from_dict(arm_info: dict) -> FlexibleArm:
 
 def problem_from_dict(description: dict) -> PointToPoint:
     """The problem a ``to_dict()`` description stands for (any kind pinflex writes)."""
-    kinds = {"point_to_point": PointToPoint, "path_tracking": PathTracking}
+    from . import path_problems  # the path problems build on this module's
+
+    kinds = {"point_to_point": PointToPoint, "path_tracking": path_problems.PathTracking,
+             "path_constrained": path_problems.PathConstrained}
     kind = description.get("kind", "point_to_point")
     if kind not in kinds:
         raise InputError(f"unknown problem kind {kind!r}: expected one of {sorted(kinds)}")
@@ -722,16 +579,11 @@ PAPER_WEIGHTS = {
 
 PAPER_START, PAPER_GOAL, PAPER_DURATION = Tip(1.4, 0.0), Tip(1.27, 0.1), 3.0
 
-#: Weights of the paper's cases 5-8 (MODEL.md section 6). The paper gives numbers only for
-#: case 8; for 5-7 the dominant term is chosen to carry most of J (see docs/results.md).
-PAPER_PATH_WEIGHTS = {
-    5: PathWeights(w_phi=1.0, w_tau=1.0, w_e=1e4),
-    6: PathWeights(w_phi=1e4, w_tau=1.0, w_e=1.0),
-    7: PathWeights(w_phi=1.0, w_tau=100.0, w_e=1.0),
-    8: PathWeights(w_phi=1.0, w_tau=14.0, w_e=40.0),
-}
-
 FORMULATIONS = ("constrained", "elastic")
+
+#: Where the constrained formulation starts the paper's arc (rad about its centre; 5 mm along
+#: it): its own start is the stretched, singular pose (see pinflex.PathConstrained).
+PAPER_START_NUDGE = 0.05
 
 
 def paper_case(k: int, arm: FlexibleArm | None = None,
@@ -739,14 +591,16 @@ def paper_case(k: int, arm: FlexibleArm | None = None,
     """The paper's problem for case k: 1-4 point to point (MODEL.md section 5), 5-8 the path
     problem (section 6), in the paper's ``formulation`` (``"constrained"``: the rigid tip held
     on the path) or ``"elastic"`` (the elastic tip tracked in the cost, no constraint)."""
-    if k not in PAPER_WEIGHTS and k not in PAPER_PATH_WEIGHTS:
+    if k not in range(1, 9):
         raise InputError(f"the paper has cases 1 to 8, got {k!r}")
     if formulation not in FORMULATIONS:
         raise InputError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
     arm = arm or load_paper_arm()
     if k in PAPER_WEIGHTS:
         return PointToPoint(arm, PAPER_START, PAPER_GOAL, PAPER_DURATION, PAPER_WEIGHTS[k])
-    if formulation == "constrained":
-        raise InputError(f"paper case {k} in the constrained formulation is not implemented "
-                         "yet (use formulation='elastic')")
-    return PathTracking(arm, paper_path(PAPER_DURATION), PAPER_PATH_WEIGHTS[k])
+    from .path_problems import PAPER_PATH_WEIGHTS, PathConstrained, PathTracking
+
+    if formulation == "elastic":
+        return PathTracking(arm, paper_path(PAPER_DURATION), PAPER_PATH_WEIGHTS[k])
+    return PathConstrained(arm, paper_path(PAPER_DURATION, start_angle=PAPER_START_NUDGE),
+                           PAPER_PATH_WEIGHTS[k])

@@ -21,6 +21,9 @@ __all__ = ["Solution", "load_solution"]
 
 FORMAT_VERSION = 1
 
+#: The paper's bound on the tracking error of the path problem (MODEL.md section 6), mm.
+TRACKING_LIMIT_MM = 16.0
+
 
 @dataclass
 class Solution:
@@ -138,7 +141,22 @@ class Solution:
             "elastic_path_length_m": self.elastic_path_length,
             "hamiltonian_variation": self.hamiltonian_variation,
             "final_joint_angles_rad": self.theta[-1].tolist(),
+            **self._path_metrics(),
         }
+
+    def _path_metrics(self) -> dict:
+        """For a path problem: the elastic tip's tracking error and the rigid tip's deviation
+        from the desired path, their maxima in mm and the error's violation of the paper's
+        16 mm bound."""
+        desired_tip = getattr(self.problem, "desired_tip", None)
+        if desired_tip is None:
+            return {}
+        desired = desired_tip(self.t)
+        error = np.linalg.norm(self.elastic_tip - desired, axis=1)
+        deviation = np.linalg.norm(self.rigid_tip - desired, axis=1)
+        return {"max_tracking_error_mm": 1e3 * float(error.max()),
+                "max_path_deviation_mm": 1e3 * float(deviation.max()),
+                "tracking_violation_mm": max(1e3 * float(error.max()) - TRACKING_LIMIT_MM, 0.0)}
 
     def summary(self) -> str:
         m = self.metrics()

@@ -217,6 +217,40 @@ def test_elastic_tip_batch_and_its_jacobian(any_arm, rng):
                                    atol=1e-8)
 
 
+def test_rigid_tip_motion_and_its_derivatives(any_arm, rng):
+    """Velocity and classical acceleration of the rigid tip against differences of sigma(theta)
+    along a path theta(t) = theta + t dtheta + t^2/2 ddtheta; their derivatives against
+    differences of the batch itself."""
+    nj = any_arm.n_joints
+    theta, dtheta, ddtheta = (rng.normal(0.0, 0.8, nj) for _ in range(3))
+
+    def sigma(t: float) -> np.ndarray:
+        return any_arm.rigid_tip(theta + t * dtheta + 0.5 * t**2 * ddtheta)
+
+    h = 1e-4
+    motion = any_arm.rigid_tip_motion_batch(theta[None], dtheta[None], ddtheta[None],
+                                            derivatives=True)
+    np.testing.assert_allclose(motion["position"][0], sigma(0.0), atol=1e-15)
+    np.testing.assert_allclose(motion["jacobian"][0], any_arm.tip_jacobian(theta), atol=1e-15)
+    np.testing.assert_allclose(motion["velocity"][0], (sigma(h) - sigma(-h)) / (2 * h), atol=1e-8)
+    np.testing.assert_allclose(motion["acceleration"][0],
+                               (sigma(h) - 2 * sigma(0.0) + sigma(-h)) / h**2, atol=1e-6)
+
+    def field(name: str, which: int):
+        def evaluate(z: np.ndarray) -> np.ndarray:
+            args = [theta, dtheta, ddtheta]
+            args[which] = z
+            return any_arm.rigid_tip_motion_batch(*(a[None] for a in args))[name][0]
+        return evaluate
+
+    for name, which in (("velocity_dtheta", 0), ("acceleration_dtheta", 0),
+                        ("acceleration_ddtheta", 1)):
+        quantity = name.split("_")[0]
+        z = (theta, dtheta)[which]
+        np.testing.assert_allclose(motion[name][0], central_difference(field(quantity, which), z),
+                                   atol=1e-7, err_msg=name)
+
+
 def test_paper_arm_stretched_pose_is_singular(paper_arm):
     np.testing.assert_allclose(paper_arm.rigid_tip(np.zeros(3)), [1.4, 0.0], atol=1e-15)
     singular_values = np.linalg.svd(paper_arm.tip_jacobian(np.zeros(3)), compute_uv=False)

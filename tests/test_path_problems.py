@@ -8,8 +8,9 @@ import pytest
 
 import pinflex
 from pinflex import InputError
+from pinflex.path_problems import PathConstrained, PathTracking, PathWeights
 from pinflex.paths import paper_path
-from pinflex.problems import PathTracking, PathWeights, problem_from_dict
+from pinflex.problems import problem_from_dict
 
 
 @pytest.fixture
@@ -109,3 +110,99 @@ def test_bad_path_problems_are_refused(one_mode_arm, tracking):
         tracking.canonical(np.zeros((1, 8)), np.zeros((1, 8)))
     with pytest.raises(InputError, match="unknown problem kind 'spline'"):
         problem_from_dict({"kind": "spline"})
+
+
+# --------------------------------------------------------------------------------------------
+# The constrained formulation (the paper's)
+
+NUDGED = paper_path(start_angle=0.05)
+
+
+@pytest.fixture(scope="module")
+def constrained(one_mode_arm) -> PathConstrained:
+    return PathConstrained(one_mode_arm, NUDGED, PathWeights(1.0, 14.0, 40.0))
+
+
+@pytest.fixture(scope="module")
+def constrained_solution(constrained) -> pinflex.Solution:
+    return pinflex.solve(constrained, tol=1e-5, branches=False)
+
+
+def test_constrained_boundary_conditions_count_to_4n(constrained):
+    n_x = constrained.n_state
+    assert constrained.n_parameters == 0
+    residual = constrained.boundary_residual(*(np.zeros(n_x) for _ in range(4)), np.zeros(0))
+    assert residual.size == 2 * n_x
+
+
+def test_constrained_solution_meets_its_boundary_conditions(constrained_solution, constrained,
+                                                            one_mode_arm):
+    assert constrained_solution.converged, constrained_solution.diagnostics
+    x0, x1 = constrained_solution.x[0], constrained_solution.x[-1]
+    np.testing.assert_allclose(x0[:3], constrained.start.theta, atol=1e-10)
+    np.testing.assert_allclose(x0[3:], 0.0, atol=1e-10)
+    np.testing.assert_allclose(x1[[3, 7]], 0.0, atol=1e-10)                   # imposed
+    np.testing.assert_allclose(x1[4:7][constrained.free_joints], 0.0, atol=1e-10)
+    # the other rates are zero because the constraint holds zeta dtheta = dsigma_d/dt = 0,
+    # to the collocation's accuracy (tol 1e-5 here)
+    np.testing.assert_allclose(x1[4:7], 0.0, atol=1e-7)
+    lam1 = constrained_solution.costate[-1]
+    np.testing.assert_allclose(lam1[:3], 0.0, atol=1e-10)
+    np.testing.assert_allclose(one_mode_arm.tip_jacobian(x1[:3]) @ lam1[4:7], 0.0, atol=1e-10)
+
+
+def test_rigid_tip_stays_on_the_path(constrained_solution, constrained):
+    deviation = constrained.path_deviation(constrained_solution.x, constrained_solution.t)
+    assert deviation.max() < 1e-8
+    # so the elastic tip's error is the deflection, at right angles to the last link
+    error = np.linalg.norm(constrained_solution.elastic_tip
+                           - constrained.desired_tip(constrained_solution.t), axis=1)
+    np.testing.assert_allclose(error, np.abs(constrained_solution.delta), atol=1e-8)
+
+
+def test_constrained_hamiltonian_changes_only_by_its_explicit_time_derivative(
+        constrained_solution):
+    assert constrained_solution.hamiltonian_variation < 1e-5
+
+
+def test_constrained_control_meets_the_constraint_and_minimises_h_on_it(constrained, rng):
+    t, y, _ = constrained.initial_guess(41)
+    x, costate, tt = y[:8, 20:21].T, rng.normal(0.0, 0.05, (1, 8)), t[20:21]
+    control = constrained._constrained_minimiser(x, costate, tt)
+    c = constrained._constraint(x[:, :3], x[:, 4:7], control.u, tt)
+    np.testing.assert_allclose(c, constrained.epsilon * control.mu / (2 * 14.0), atol=1e-12)
+    assert np.abs(c).max() < 1e-9
+    # any other acceleration on the constraint raises H: move along zeta's null space
+    zeta = constrained.arm.tip_jacobian(x[0, :3])
+    null = np.linalg.svd(zeta)[2][-1]
+    h_star = constrained.hamiltonian_at(x, control.u, costate, tt)[0]
+    for step in (-1e-2, 1e-2):
+        assert constrained.hamiltonian_at(x, control.u + step * null, costate, tt)[0] > h_star
+
+
+def test_constrained_costate_equation_is_the_gradient_of_the_minimised_hamiltonian(
+        constrained, rng):
+    t, y, _ = constrained.initial_guess(41)
+    x = y[:8, 25].copy()
+    x[3], x[7] = 0.003, 0.02
+    x[:3] += 1e-3 * rng.normal(size=3)                      # off the path: c's terms count
+    costate, tt = rng.normal(0.0, 0.05, 8), t[25:26]
+    _, _, h_x, _ = constrained.canonical(x[None], costate[None], tt)
+    numeric = np.array([(constrained.hamiltonian((x + e)[None], costate[None], tt)
+                         - constrained.hamiltonian((x - e)[None], costate[None], tt))[0] / 2e-6
+                        for e in 1e-6 * np.eye(8)])
+    np.testing.assert_allclose(h_x[0], numeric, rtol=1e-5, atol=1e-7 * np.abs(numeric).max())
+    partial = constrained.hamiltonian_time_partial(x[None], costate[None], tt)
+    numeric_t = (constrained.hamiltonian(x[None], costate[None], tt + 1e-6)
+                 - constrained.hamiltonian(x[None], costate[None], tt - 1e-6)) / 2e-6
+    np.testing.assert_allclose(partial, numeric_t, rtol=1e-5)
+
+
+def test_constrained_refuses_what_it_cannot_do(one_mode_arm):
+    with pytest.raises(InputError, match="singular pose of the arm"):
+        PathConstrained(one_mode_arm, paper_path(), PathWeights(1, 14, 40))
+    with pytest.raises(InputError, match="limits are not available in the constrained"):
+        PathConstrained(one_mode_arm, NUDGED, PathWeights(1, 14, 40), torque_limit=0.06)
+    with pytest.raises(InputError, match="needs at least 3"):
+        PathConstrained(pinflex.FlexibleArm.from_urdf(pinflex.bundled_model("two_link_vertical")),
+                        paper_path(start_angle=0.05), PathWeights(1, 1, 1))

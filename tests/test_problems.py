@@ -141,7 +141,7 @@ def test_paper_cases_are_defined():
     assert pinflex.paper_case(4).weights == Weights(50.0, 1.0, 50.0)
     for k in (5, 6, 7, 8):
         case = pinflex.paper_case(k, formulation="elastic")
-        assert case.duration == 3.0 and case.weights == pinflex.problems.PAPER_PATH_WEIGHTS[k]
+        assert case.duration == 3.0 and case.weights == pinflex.path_problems.PAPER_PATH_WEIGHTS[k]
     assert pinflex.paper_case(8, formulation="elastic").weights == pinflex.PathWeights(1, 14, 40)
     with pytest.raises(InputError, match="cases 1 to 8"):
         pinflex.paper_case(9)
