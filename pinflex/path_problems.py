@@ -48,8 +48,8 @@ class PathWeights:
 #: Weights of the paper's cases 5-8 (MODEL.md section 6). The paper gives numbers only for
 #: case 8; for 5-7 the dominant term is chosen to carry most of J (see docs/results.md).
 PAPER_PATH_WEIGHTS = {
-    5: PathWeights(w_phi=1.0, w_tau=1.0, w_e=1e4),
-    6: PathWeights(w_phi=1e4, w_tau=1.0, w_e=1.0),
+    5: PathWeights(w_phi=1.0, w_tau=1.0, w_e=100.0),
+    6: PathWeights(w_phi=100.0, w_tau=1.0, w_e=1.0),
     7: PathWeights(w_phi=1.0, w_tau=100.0, w_e=1.0),
     8: PathWeights(w_phi=1.0, w_tau=14.0, w_e=40.0),
 }
@@ -111,22 +111,32 @@ class PathTracking(PointToPoint):
         position, jacobian = self.arm.elastic_tip_batch(x[:, :self.arm.nq], self._data)
         return position - self.path.position(t), jacobian
 
+    def _running_cost(self, x: np.ndarray, tau: np.ndarray, t: np.ndarray | None
+                      ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        # the elastic tip once for both (it is a Pinocchio pass per node)
+        error, jacobian = self.tracking_error(x, t)
+        return self._gradient(x, error, jacobian), self._terms(x, tau, error)
+
     def _state_cost_gradient(self, x: np.ndarray, t: np.ndarray | None) -> np.ndarray:
+        return self._gradient(x, *self.tracking_error(x, t))
+
+    def cost_terms(self, x: np.ndarray, tau: np.ndarray,
+                   t: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """The running cost's terms (deflection, torque, tracking) along a trajectory, (m,)."""
+        return self._terms(x, tau, self.tracking_error(x, t)[0])
+
+    def _gradient(self, x: np.ndarray, error: np.ndarray, jacobian: np.ndarray) -> np.ndarray:
         nj, nq = self.arm.n_joints, self.arm.nq
         gradient = np.zeros_like(x)
         gradient[:, nj:nq] = 2.0 * self.weights.w_phi * x[:, nj:nq].sum(axis=1)[:, None]
-        error, jacobian = self.tracking_error(x, t)
         gradient[:, :nq] += 2.0 * self.weights.w_e * np.einsum("ki,kij->kj", error, jacobian)
         if self.speed_limit is not None:
             gradient[:, nq:nq + nj] += self._speed_barrier(x[:, nq:nq + nj])[1]
         return gradient
 
-    def cost_terms(self, x: np.ndarray, tau: np.ndarray,
-                   t: np.ndarray | None = None) -> dict[str, np.ndarray]:
-        """The running cost's terms (deflection, torque, tracking) along a trajectory, (m,)."""
+    def _terms(self, x: np.ndarray, tau: np.ndarray, error: np.ndarray) -> dict[str, np.ndarray]:
         w = self.weights
         nj, nq = self.arm.n_joints, self.arm.nq
-        error, _ = self.tracking_error(x, t)
         terms = {"deflection": w.w_phi * x[:, nj:nq].sum(axis=1) ** 2,
                  "torque": w.w_tau * np.sum(tau**2, axis=1),
                  "tracking": w.w_e * np.sum(error**2, axis=1)}
@@ -245,15 +255,13 @@ class PathConstrained(PathTracking):
     zeta at the goal's inverse kinematics.
     """
 
-    costate_jacobian = None
-
     def __init__(self, arm: FlexibleArm, path: TipPath, weights: PathWeights | None = None,
                  goal_angles: np.ndarray | None = None,
                  torque_limit: float | np.ndarray | None = None,
                  torque_smoothing: float = 0.0,
                  speed_limit: float | np.ndarray | None = None,
                  speed_barrier: float = 1e-3, speed_penalty: float = 1e3,
-                 constraint_rate: float = 0.0, regularisation: float = 1e-10) -> None:
+                 constraint_rate: float = 0.0, regularisation: float = 1e-12) -> None:
         if torque_limit is not None or speed_limit is not None:
             raise InputError("torque and speed limits are not available in the constrained "
                              "formulation; use PathTracking (the elastic one)")
@@ -325,30 +333,83 @@ class PathConstrained(PathTracking):
         u = np.einsum("kij,kj->ki", inverse, tau - tau0)
         return _ConstrainedMinimiser(slope_phi, inverse, g, mu, tau, u)
 
-    def canonical(self, x: np.ndarray, costate: np.ndarray, t: np.ndarray | None = None):
+    def _x_partials(self, x: np.ndarray, u: np.ndarray):
+        """At (x, u): R1, R2 and their derivatives (AccelerationControlDerivatives), the
+        constraint's K = dc/dx (m, Z, n_x) and zeta (m, Z, N). All are affine in u."""
         arm = self.arm
         nj, nq = arm.n_joints, arm.nq
-        control = self._constrained_minimiser(x, costate, t)
-        u, mu = control.u, control.mu
         at_u = arm.acceleration_control_derivatives_batch(x, u, self._data)
         tip = arm.rigid_tip_motion_batch(x[:, :nj], x[:, nq:nq + nj], u, self._data,
                                          derivatives=True)
-        f = np.concatenate([x[:, nq:], u, at_u.ddphi], axis=1)
-        # the torque's share of the constraint term: c depends on tau through u
-        g = control.g + np.einsum("kij,kzi,kz->kj", control.inverse_slope, tip["jacobian"], mu)
-        lam_dphi = costate[:, nq + nj:]
-        h_x = (np.einsum("kmi,km->ki", at_u.ddphi_dx, lam_dphi)
-               - np.einsum("kji,kj->ki", at_u.tau_dx, g) + self._state_cost_gradient(x, t))
         k_p, k_d = self._gains()
-        h_x[:, :nj] += np.einsum("kz,kzj->kj", mu, tip["acceleration_dtheta"]
-                                 + k_d * tip["velocity_dtheta"] + k_p * tip["jacobian"])
-        h_x[:, nq:nq + nj] += np.einsum("kz,kzj->kj", mu, tip["acceleration_ddtheta"]
-                                        + k_d * tip["jacobian"])
+        zeta = tip["jacobian"]
+        constraint = np.zeros((len(x), zeta.shape[1], self.n_state))
+        constraint[:, :, :nj] = (tip["acceleration_dtheta"] + k_d * tip["velocity_dtheta"]
+                                 + k_p * zeta)
+        constraint[:, :, nq:nq + nj] = tip["acceleration_ddtheta"] + k_d * zeta
+        return at_u, constraint, zeta
+
+    def _torque_price(self, control: _ConstrainedMinimiser, zeta: np.ndarray) -> np.ndarray:
+        """g + B_u^-1 zeta^T mu: the price of torque in H, the constraint's share included
+        (c depends on tau through u), (m, N)."""
+        return control.g + np.einsum("kij,kzi,kz->kj", control.inverse_slope, zeta, control.mu)
+
+    def canonical(self, x: np.ndarray, costate: np.ndarray, t: np.ndarray | None = None):
+        nj, nq = self.arm.n_joints, self.arm.nq
+        control = self._constrained_minimiser(x, costate, t)
+        u, mu = control.u, control.mu
+        at_u, constraint, zeta = self._x_partials(x, u)
+        f = np.concatenate([x[:, nq:], u, at_u.ddphi], axis=1)
+        gradient, terms = self._running_cost(x, control.tau, t)
+        h_x = (np.einsum("kmi,km->ki", at_u.ddphi_dx, costate[:, nq + nj:])
+               - np.einsum("kji,kj->ki", at_u.tau_dx, self._torque_price(control, zeta))
+               + np.einsum("kz,kzi->ki", mu, constraint) + gradient)
         h_x[:, nq:nq + nj] += costate[:, :nj]
         h_x[:, nq + nj:] += costate[:, nj:nq]
-        terms = PathTracking.cost_terms(self, x, control.tau, t)
         running = sum(terms.values()) + self._penalty(mu)
         return u, f, h_x, running
+
+    def costate_jacobian(self, x: np.ndarray, costate: np.ndarray,
+                         t: np.ndarray | None = None) -> np.ndarray:
+        """d[f; -dH/dx] / d lambda (m, 2 n_x, n_x), exactly: for fixed x, g, mu, tau* and u*
+        are affine in lambda, and R1_x, R2_x and K = dc/dx affine in u, so N + 1 passes at
+        u* and u* + e_j give every column (as in :meth:`PointToPoint.costate_jacobian`)."""
+        arm, w_tau = self.arm, self.weights.w_tau
+        m, nj, nq, nx = len(x), arm.n_joints, arm.nq, self.n_state
+        lam_dphi = costate[:, nq + nj:]
+        control = self._constrained_minimiser(x, costate, t)
+        inverse, slope_phi, mu, u = (control.inverse_slope, control.slope_phi, control.mu,
+                                     control.u)
+        base, constraint, zeta = self._x_partials(x, u)
+        c_matrix = zeta @ inverse
+        gram = c_matrix @ np.swapaxes(c_matrix, 1, 2) + self.epsilon * np.eye(zeta.shape[1])
+        select = np.zeros((m, nj, nx))
+        select[:, :, nq:nq + nj] = np.eye(nj)
+        select[:, :, nq + nj:] = np.swapaxes(slope_phi, 1, 2)
+        dg = inverse @ select                                             # (m, N, n_x)
+        dmu = -np.linalg.solve(gram, c_matrix @ dg)                       # (m, Z, n_x)
+        dtau = -(dg + np.swapaxes(c_matrix, 1, 2) @ dmu) / (2.0 * w_tau)
+        du = inverse @ dtau                                               # (m, N, n_x)
+        price = self._torque_price(control, zeta)
+        dprice = dg + inverse @ np.swapaxes(zeta, 1, 2) @ dmu
+        jacobian = np.zeros((m, 2 * nx, nx))
+        jacobian[:, nq:nq + nj] = du
+        jacobian[:, nq + nj:nx] = slope_phi @ du
+        dh = (-np.swapaxes(base.tau_dx, 1, 2) @ dprice
+              + np.swapaxes(constraint, 1, 2) @ dmu)
+        dh[:, :, nq + nj:] += np.swapaxes(base.ddphi_dx, 1, 2)
+        for j in range(nj):
+            shifted = u.copy()
+            shifted[:, j] += 1.0
+            other, other_constraint, _ = self._x_partials(x, shifted)
+            slope = (np.einsum("kmi,km->ki", other.ddphi_dx - base.ddphi_dx, lam_dphi)
+                     - np.einsum("kni,kn->ki", other.tau_dx - base.tau_dx, price)
+                     + np.einsum("kz,kzi->ki", mu, other_constraint - constraint))
+            dh += slope[:, :, None] * du[:, j][:, None, :]
+        dh[:, nq:nq + nj, :nj] += np.eye(nj)
+        dh[:, nq + nj:, nj:nq] += np.eye(arm.n_modes)
+        jacobian[:, nx:] = -dh
+        return jacobian
 
     def _penalty(self, mu: np.ndarray) -> np.ndarray:
         """(w_tau / epsilon) |c|^2 = epsilon |mu|^2 / (4 w_tau): the regularised solve is the

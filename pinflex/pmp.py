@@ -256,6 +256,18 @@ def default_workers() -> int:
     return max(1, min(4, available))
 
 
+class ScaledInterpolant:
+    """y(t) = scale * z(t) from solve_bvp's interpolant z of the scaled variables: (2 n_x,) for
+    a scalar t, (2 n_x, m) for times (m,). A class, not a closure, so results can be pickled
+    (sent between processes)."""
+
+    def __init__(self, interpolant: object, scale: np.ndarray) -> None:
+        self.interpolant, self.scale = interpolant, scale
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        return self.interpolant(t) * (self.scale[:, None] if np.ndim(t) else self.scale)
+
+
 @dataclass
 class BVPResult:
     """solve_bvp's answer with the diagnostics a user needs to judge it.
@@ -315,11 +327,7 @@ def solve_canonical(problem: OptimalControlProblem, t: np.ndarray, y: np.ndarray
     worst = int(np.argmax(residuals)) if residuals.size else 0
     params = np.zeros(0) if sol.p is None else np.asarray(sol.p)
     bc_value = system.bc(sol.y[:, 0], sol.y[:, -1], params)
-    interpolant = sol.sol
-
-    def unscaled(tt: np.ndarray) -> np.ndarray:
-        return interpolant(tt) * (s if np.ndim(tt) else system.scale)
-
+    unscaled = ScaledInterpolant(sol.sol, system.scale)
     return BVPResult(
         success=bool(sol.success), status=int(sol.status), message=str(sol.message),
         t=sol.x, y=sol.y * s, parameters=params, interpolant=unscaled, niter=int(sol.niter),

@@ -395,12 +395,17 @@ class PointToPoint(OptimalControlProblem):
 
         at_u = arm.acceleration_control_derivatives_batch(x, u, self._data)
         f = np.concatenate([x[:, nq:], u, at_u.ddphi], axis=1)
+        gradient, terms = self._running_cost(x, tau, t)
         h_x = (np.einsum("kmi,km->ki", at_u.ddphi_dx, lam_dphi)
-               - np.einsum("kji,kj->ki", at_u.tau_dx, g) + self._state_cost_gradient(x, t))
+               - np.einsum("kji,kj->ki", at_u.tau_dx, g) + gradient)
         h_x[:, nq:nq + nj] += lam_theta
         h_x[:, nq + nj:] += lam_phi
-        running = sum(self.cost_terms(x, tau, t).values())
-        return u, f, h_x, running
+        return u, f, h_x, sum(terms.values())
+
+    def _running_cost(self, x: np.ndarray, tau: np.ndarray, t: np.ndarray | None
+                      ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """(d(Omega - w_tau |tau|^2)/dx at fixed tau (m, n_x), Omega's terms (m,) each)."""
+        return self._state_cost_gradient(x, t), self.cost_terms(x, tau, t)
 
     def _state_cost_gradient(self, x: np.ndarray, t: np.ndarray | None) -> np.ndarray:
         """d(Omega - w_tau |tau|^2)/dx at fixed tau, (m, n_x): the deflection, speed (and

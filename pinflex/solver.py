@@ -28,9 +28,11 @@ and warns with :class:`pinflex.ConvergenceWarning`.
 
 from __future__ import annotations
 
+import multiprocessing
 import time
 import warnings
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
 import numpy as np
@@ -46,7 +48,7 @@ Progress = Callable[[str], None]
 
 
 def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
-          coarse_tol: float = 1e-2, max_nodes: int = 50000, coarse_max_nodes: int = 1500,
+          coarse_tol: float = 1e-2, max_nodes: int = 50000, coarse_max_nodes: int = 1000,
           workers: int | None = None, progress: Progress | None = None) -> Solution:
     """Solve ``problem`` by Pontryagin's principle; see the module docstring for the strategy.
 
@@ -70,10 +72,12 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
     candidates = base.branch_problems() if branches else [base]
     trials, best = [], None
     nj = problem.arm.n_joints
-    for candidate in candidates:
+    say(f"coarse solves (tol {coarse_tol:g}) from the guesses on branch"
+        f"{'es' if len(candidates) > 1 else ''} "
+        + ", ".join(candidate.branch_label() for candidate in candidates))
+    coarse_results = _coarse_solves(candidates, coarse_tol, coarse_max_nodes, workers, say)
+    for candidate, (result, steps) in zip(candidates, coarse_results):
         seed = candidate.branch_label()
-        say(f"guess on branch {seed}: coarse solve (tol {coarse_tol:g})")
-        result, steps = _coarse_solve(candidate, coarse_tol, coarse_max_nodes, say)
         cost = _cost(candidate, result) if result.success else None
         final = result.y[:nj, -1]
         label = candidate.branch_label(final)
@@ -115,8 +119,22 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
 # ---------------------------------------------------------------------------------------------
 
 
+def _coarse_solves(candidates: list[PointToPoint], tol: float, max_nodes: int, workers: int,
+                   say: Progress) -> list[tuple[BVPResult, list[dict]]]:
+    """:func:`_coarse_solve` for each candidate, shared among ``workers`` processes forked
+    from this one when there are several (each then reports only when it is done)."""
+    if workers <= 1 or len(candidates) <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        return [_coarse_solve(candidate, tol, max_nodes, say) for candidate in candidates]
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(min(workers, len(candidates)), context) as pool:
+        futures = [pool.submit(_coarse_solve, candidate, tol, max_nodes, None)
+                   for candidate in candidates]
+        return [future.result() for future in futures]
+
+
 def _coarse_solve(problem: PointToPoint, tol: float, max_nodes: int,
-                  say: Progress) -> tuple[BVPResult, list[dict]]:
+                  say: Progress | None) -> tuple[BVPResult, list[dict]]:
+    say = say or (lambda message: None)
     t, y, p = problem.initial_guess()
     direct = solve_canonical(problem, t, y, p, tol=tol, max_nodes=max_nodes)
     steps = [{"weights": vars(problem.weights).copy(), "converged": direct.success}]

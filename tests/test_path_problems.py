@@ -206,3 +206,25 @@ def test_constrained_refuses_what_it_cannot_do(one_mode_arm):
     with pytest.raises(InputError, match="needs at least 3"):
         PathConstrained(pinflex.FlexibleArm.from_urdf(pinflex.bundled_model("two_link_vertical")),
                         paper_path(start_angle=0.05), PathWeights(1, 1, 1))
+
+
+@pytest.mark.parametrize("rate", [0.0, 2.0])
+def test_constrained_exact_costate_columns_match_differences(one_mode_arm, rng, rate):
+    problem = PathConstrained(one_mode_arm, NUDGED, PathWeights(1.0, 14.0, 40.0),
+                              constraint_rate=rate)
+    t, y, _ = problem.initial_guess(41)
+    x = y[:8, 10:15].T + np.column_stack([1e-3 * rng.normal(size=(5, 3)), np.full(5, 0.003),
+                                          0.05 * rng.normal(size=(5, 3)), np.full(5, 0.02)])
+    costate, tt = rng.normal(0.0, 0.05, (5, 8)), t[10:15]
+    system = pinflex.pmp.CanonicalSystem(problem)
+
+    def rhs(lam: np.ndarray) -> np.ndarray:
+        return system._rhs(np.vstack([x.T, lam.T]), tt).T
+
+    numeric = np.empty((5, 16, 8))
+    for j in range(8):
+        step = np.zeros_like(costate)
+        step[:, j] = 1e-6
+        numeric[:, :, j] = (rhs(costate + step) - rhs(costate - step)) / 2e-6
+    exact = problem.costate_jacobian(x, costate, tt)
+    np.testing.assert_allclose(exact, numeric, atol=1e-7 * np.abs(numeric).max())
