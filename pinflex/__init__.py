@@ -19,6 +19,7 @@ from .description import ArmParameters, write_urdf
 from .errors import ConvergenceWarning, InputError, ModelError, PinflexError
 from .path_problems import PathConstrained, PathTracking, PathWeights
 from .paths import CircularArc, FunctionPath, SampledPath, TipPath
+from .problem_file import read_problem
 from .problems import Joints, PointToPoint, Tip, Weights, paper_case
 from .simulation import Simulation, simulate
 from .solution import Solution, load_solution
@@ -55,9 +56,21 @@ __all__ = [
     "load_solution",
     "paper_case",
     "paths",
+    "read_problem",
+    "reproduce",
     "simulate",
     "solve",
     "write_urdf",
 ]
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str) -> object:
+    """``pinflex.reproduce``, imported on first use: it draws, and matplotlib is not imported
+    by ``import pinflex``."""
+    if name == "reproduce":
+        from .reproduction import reproduce
+
+        return reproduce
+    raise AttributeError(f"module 'pinflex' has no attribute {name!r}")

@@ -1,6 +1,7 @@
 """The ``pinflex`` command line.
 
     pinflex reproduce [--out DIR] [--cases 1,2,...] [--tol T] [--modes M] [--no-html]
+                      [--formulation {constrained,elastic}]
                                          the paper's cases: solutions, figures, animations, tables
     pinflex solve PROBLEM.toml [--out DIR] [--tol T] [--no-html]
                                          a problem described in a TOML file (pinflex.problem_file)
@@ -29,13 +30,14 @@ from .arm import FlexibleArm, bundled_model
 from .description import ArmParameters, write_urdf
 from .errors import ConvergenceWarning, InputError, PinflexError
 from .problem_file import read_problem
+from .problems import FORMULATIONS
 from .solution import load_solution
 from .solver import solve
 from .visualisation import export_html
 
 PROBLEM_FILE_HELP = """\
 problem file (TOML; examples/case4.toml is the paper's case 4):
-  kind = "point_to_point"        optional, the only kind so far
+  kind = "point_to_point"        optional, the default
   duration = 3.0                 s
   start = {tip = [1.4, 0.0]}     m, or {joints = [0.0, 0.0, 0.0]} rad
   goal = {tip = [1.27, 0.1]}
@@ -49,6 +51,28 @@ problem file (TOML; examples/case4.toml is the paper's case 4):
   w_phi = 50.0                   running cost w_phi delta^2 + w_tau |tau|^2 + w_v |dtheta|^2
   w_tau = 1.0
   w_v = 50.0
+
+path problem file (examples/case8.toml is the paper's case 8, case8_elastic.toml the same
+elastic): the tip follows [path] rest to rest, from its start to its end
+  kind = "path"
+  duration = 3.0                 s (samples: their last time, or leave it out)
+  formulation = "constrained"    optional: the paper's, the rigid tip held on the path; or
+                                 "elastic": the elastic tip tracked in the cost, no constraint
+  goal_angles = [...]            optional, as above
+  torque_limit, speed_limit      optional, elastic only, as above
+  constraint_rate = 0.0          optional, constrained only: Baumgarte rate, 1/s
+  regularisation = 1e-12         optional, constrained only: relative epsilon
+  [path]                         exactly one of:
+  paper = true                     the paper's arc; optional start_angle (rad along it;
+                                   default 0.05 constrained, since (1.4, 0) is singular, else 0)
+  centre = [1.3, 0.0]              an arc: centre, radius (m), start_angle, end_angle (rad)
+  centre, start = [x, y], end      an arc through points; optional clockwise = false
+  samples = "path.csv"             a CSV file (relative to the file): header t,x,y; s, m, m
+  [arm]                          as above
+  [weights]
+  w_phi = 1.0                    running cost w_phi delta^2 + w_tau |tau|^2 + w_e |e|^2,
+  w_tau = 14.0                   e the elastic tip's error from the path
+  w_e = 40.0
 """
 DEFAULT_MAGNIFICATION = 10.0
 DEFAULT_OUT = "pinflex-results"
@@ -145,13 +169,15 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         warnings.simplefilter("ignore", ConvergenceWarning)  # said below, once per case
         results = reproduce(args.out, cases=args.cases, tol=args.tol, html=not args.no_html,
                             progress=_progress(args.quiet), n_modes=args.modes,
-                            magnification=args.magnification)
+                            magnification=args.magnification, formulation=args.formulation)
     for entry in results["cases"]:
         k, status = entry["case"], entry["status"]
         if "metrics" in entry:
             m = entry["metrics"]
+            tracking = (f", max tracking error {m['max_tracking_error_mm']:.2f} mm"
+                        if "max_tracking_error_mm" in m else "")
             print(f"case {k}: {status}, J = {m['cost']:.6g}, max |delta| "
-                  f"{m['max_deflection_mm']:.3f} mm, branch {m['branch']} "
+                  f"{m['max_deflection_mm']:.3f} mm{tracking}, branch {m['branch']} "
                   f"({entry['seconds']:.1f} s)")
         else:
             print(f"case {k}: {status} ({' '.join(entry['reason'].split())})")
@@ -249,7 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "folder: each case's solution (case<k>.npz/.json), its figures "
                     "(figures/*.png, and the cases of each example overlaid), an HTML animation "
                     "per case, results.json with each case's measures and results.md with them "
-                    "beside the paper's. A case not implemented yet is recorded as not "
+                    "beside the paper's. A case whose problem cannot be built is recorded as not "
                     "available. Progress on stderr; exit status 1 if a case did not converge.")
     rep.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                      help=f"folder to write (created; default ./{DEFAULT_OUT})")
@@ -259,6 +285,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="solve_bvp tolerance of the final solve (default 1e-6)")
     rep.add_argument("--modes", type=int, default=None, metavar="M",
                      help="assumed modes of the paper arm's beam (default: the bundled arm's 2)")
+    rep.add_argument("--formulation", choices=FORMULATIONS, default="constrained",
+                     help="of the path cases 5-8: 'constrained', the paper's (the rigid tip held "
+                          "on the path, from 0.05 rad along the arc: its start is singular), or "
+                          "'elastic' (the elastic tip tracked in the cost, no constraint); "
+                          "default constrained")
     rep.add_argument("--no-html", action="store_true", help="write no HTML animations")
     rep.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
                      help=f"deflection magnification in the animations (default "

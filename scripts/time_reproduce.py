@@ -5,7 +5,8 @@
 Runs the command line in a fresh process (``python -m pinflex.cli reproduce``, so imports and
 start-up count), into a temporary folder unless --out is given, then prints each case's time
 from its results.json (solve, then files: solution, figures, animation) and the wall-clock total
-against the target. Options after ``--`` go to ``pinflex reproduce`` (e.g. ``-- --cases 1-4``).
+against the target. Options after ``--`` go to ``pinflex reproduce`` (e.g. ``-- --cases 1-4``,
+or ``-- --cases 5-8 --formulation elastic``).
 Exit status: that of the run, or 3 if it took longer than the target.
 """
 
@@ -46,7 +47,11 @@ def main() -> int:
             print(f"no {results_path}: pinflex reproduce exited with status {run.returncode}")
             return run.returncode or 1
         results = json.loads(results_path.read_text())
-    print(f"\n{'case':>4s}  {'status':14s} {'solve s':>8s} {'files s':>8s} {'total s':>8s}")
+    settings = results["settings"]
+    modes = settings["n_modes"]
+    print(f"\n{modes} mode{'s' if modes != 1 else ''}, tol {settings['tol']:g}, path cases "
+          f"{settings.get('formulation', 'constrained')}")
+    print(f"{'case':>4s}  {'status':14s} {'solve s':>8s} {'files s':>8s} {'total s':>8s}")
     for entry in results["cases"]:
         if "seconds_solve" in entry:
             solve, total = entry["seconds_solve"], entry["seconds"]

@@ -220,14 +220,20 @@ def test_reproduce_writes_the_folder(reproduced: tuple[Path, int, str, str]) -> 
 def test_reproduce_results_json_has_the_metrics(reproduced: tuple[Path, int, str, str]) -> None:
     folder = reproduced[0]
     results = json.loads((folder / "results.json").read_text())
-    assert results["settings"] == {"cases": [4], "tol": 1e-3, "n_modes": 1, "html": True,
+    assert results["settings"] == {"cases": [4], "tol": 1e-3, "n_modes": 1,
+                                   "formulation": "constrained", "html": True,
                                    "magnification": 10.0,
                                    "arm": str(bundled_model("paper_arm"))}
     (entry,) = results["cases"]
     assert entry["case"] == 4 and entry["status"] == "converged"
     assert entry["weights"] == {"w_phi": 50.0, "w_tau": 1.0, "w_v": 50.0}
     saved = pinflex.load_solution(folder / "case4")
-    assert entry["metrics"] == json.loads(json.dumps(saved.metrics()))
+    extra = ("deflection_range_mm", "mean_abs_deflection_mm", "first_deflection_peak_s")
+    assert {k: v for k, v in entry["metrics"].items() if k not in extra} == json.loads(
+        json.dumps(saved.metrics()))
+    assert max(np.abs(entry["metrics"]["deflection_range_mm"])) == pytest.approx(
+        entry["metrics"]["max_deflection_mm"])
+    assert "formulation" not in entry             # a point-to-point case
     assert entry["paper"]["max_torque_Nm"] == [0.055, 0.020, 0.046]
     assert entry["files"]["html"] == "case4.html"
     assert results["converged"] is True and results["not_converged"] == []
@@ -252,7 +258,8 @@ def test_reproduce_progress_names_the_case_the_step_and_the_time(
     err = reproduced[3]
     lines = err.splitlines()
     assert all(line.startswith("case 4 [") or line.startswith("all done in ") for line in lines), err
-    assert any("guess on branch ++: coarse solve (tol 0.01)" in line for line in lines)
+    assert any("coarse solve" in line and "(tol 0.01)" in line and "branch" in line
+               for line in lines)
     assert any("refining to tol 0.001" in line for line in lines)
     assert re.search(r"^case 4 \[ *\d+\.\d s\] converged; solve \d+\.\d s, files \d+\.\d s$", err,
                      re.MULTILINE)
@@ -264,7 +271,7 @@ def test_reproduce_help(capsys: pytest.CaptureFixture[str]) -> None:
     assert info.value.code == 0
     out = capsys.readouterr().out
     for option in ("--out DIR", "--cases LIST", "--tol TOL", "--modes M", "--no-html",
-                   "pinflex-results", "not available"):
+                   "pinflex-results", "not available", "--formulation {constrained,elastic}"):
         assert option in out, option
 
 
@@ -322,7 +329,7 @@ def test_solve_writes_solution_figures_and_animation(solved: tuple[Path, int, st
     assert lines[2] == f"wrote {len(names)} files to {folder}: " + ", ".join(names)
     saved = pinflex.load_solution(folder / "small")
     assert saved.converged and saved.problem.arm.n_modes == 1
-    assert "guess on branch ++: coarse solve" in err and "branch +-" not in err   # one branch
+    assert "coarse solve" in err and "branch ++" in err and "branch +-" not in err   # one branch
 
 
 def test_solve_not_converged_exits_1_and_writes_the_files(
@@ -409,12 +416,56 @@ def test_solve_unreachable_goal(capsys: pytest.CaptureFixture[str], tmp_path: Pa
     assert "is out of reach: 1.45 m from the base, the arm reaches 1.4 m" in line
 
 
-def test_solve_path_kind_is_not_supported_yet(capsys: pytest.CaptureFixture[str],
-                                              tmp_path: Path) -> None:
-    path = small_problem(tmp_path, SMALL_PROBLEM.replace('kind = "point_to_point"', 'kind = "path"'))
-    line = user_error(capsys, "solve", str(path))
-    assert line == (f"pinflex solve: error: {path}: kind 'path' (the path problem, with a [path] "
-                    "table) is not supported yet (supported: point_to_point)")
+PATH_EXAMPLE = ROOT / "examples" / "case8.toml"
+
+
+@pytest.fixture(scope="module")
+def solved_path(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, str, str]:
+    """``pinflex solve path.toml --tol 1e-3 --single-branch``, the case-8 file on a 1-mode arm
+    (a few seconds): (folder, status, out, err)."""
+    path = small_problem(tmp_path_factory.mktemp("solve_path"),
+                         PATH_EXAMPLE.read_text().replace("n_modes = 2", "n_modes = 1"), "path.toml")
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        status = main(["solve", str(path), "--tol", "1e-3", "--single-branch"])
+    return path.parent / "path", status, out.getvalue(), err.getvalue()
+
+
+def test_solve_a_path_problem(solved_path: tuple[Path, int, str, str]) -> None:
+    folder, status, out, err = solved_path
+    assert status == 0, err
+    names = ["path.npz", "path.json", *(f"{f}.png" for f in FIGURES), "path.html"]
+    assert "tracking_error" in FIGURES
+    assert sorted(p.name for p in folder.iterdir()) == sorted(names)
+    lines = out.splitlines()
+    assert lines[0].startswith(f"{folder.parent / 'path.toml'}: rigid tip held on CircularArc(")
+    assert lines[1].startswith("converged, branch ")
+    saved = pinflex.load_solution(folder / "path")
+    assert type(saved.problem) is pinflex.PathConstrained and saved.converged
+    expected = pinflex.paper_case(8, pinflex.load_paper_arm(n_modes=1)).to_dict()
+    description = saved.problem.to_dict()
+    assert description.pop("goal_angles") == pytest.approx(expected.pop("goal_angles"), abs=1e-12)
+    assert description == expected
+    assert saved.metrics()["max_path_deviation_mm"] < 1e-3
+
+
+@pytest.mark.parametrize(("name", "formulation"), [("case8.toml", "constrained"),
+                                                   ("case8_elastic.toml", "elastic")])
+def test_solve_check_a_path_example(capsys: pytest.CaptureFixture[str], name: str,
+                                    formulation: str) -> None:
+    path = ROOT / "examples" / name
+    status, out, err = run(capsys, "solve", str(path), "--check")
+    assert (status, err) == (0, "")
+    assert out == f"{path}: {pinflex.paper_case(8, formulation=formulation).describe()}\n"
+
+
+def test_solve_path_file_errors(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    text = PATH_EXAMPLE.read_text().replace('[path]', 'torque_limit = 0.06\n[path]')
+    line = user_error(capsys, "solve", str(small_problem(tmp_path, text, "path.toml")))
+    assert line == (f"pinflex solve: error: {tmp_path / 'path.toml'}: 'torque_limit' is for "
+                    "formulation = \"elastic\" only: the constrained formulation (the rigid tip "
+                    "held on the path) takes no torque or speed limits")
+    assert not (tmp_path / "path").exists()
 
 
 def test_solve_help_shows_the_file_format(capsys: pytest.CaptureFixture[str]) -> None:
@@ -423,7 +474,9 @@ def test_solve_help_shows_the_file_format(capsys: pytest.CaptureFixture[str]) ->
     assert info.value.code == 0
     out = capsys.readouterr().out
     for text in ("PROBLEM.toml", "--out DIR", "--tol TOL", "--no-html", "start = {tip = [1.4, 0.0]}",
-                 "[weights]", "torque_limit", 'model = "paper_arm"'):
+                 "[weights]", "torque_limit", 'model = "paper_arm"', 'kind = "path"', "[path]",
+                 'formulation = "constrained"', "paper = true", 'samples = "path.csv"', "w_e = 40.0",
+                 "examples/case8.toml"):
         assert text in out, text
 
 

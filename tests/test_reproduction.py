@@ -1,16 +1,19 @@
 """pinflex.reproduction: the folder a reproduction writes, cases not available or not converged.
 
 The solver is replaced by a stand-in returning one quick solution (1 mode, tol 1e-3), and the
-figures by a recorder, where the test is about the bookkeeping; tests/test_cli.py runs a real
-reduced reproduction, and the slow test below the full one.
+figures by a recorder, where the test is about the bookkeeping; a path case is solved for real on
+one branch (1 mode, tol 1e-3); tests/test_cli.py runs a real reduced reproduction, and the slow
+tests below a reduced path case through the command line and the full reproduction.
 """
 
 from __future__ import annotations
 
 import copy
 import json
+import re
+import subprocess
+import sys
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -47,9 +50,9 @@ def stand_in(monkeypatch: pytest.MonkeyPatch, quick: pinflex.Solution) -> dict[i
     asked: list[int] = []
     real = reproduction.paper_case
 
-    def paper_case(k, arm=None):
+    def paper_case(k, arm=None, formulation="constrained"):
         asked.append(k)
-        return real(k, arm=arm)
+        return real(k, arm=arm, formulation=formulation)
 
     def solve(problem, tol, workers=None, progress=None):
         progress("stand-in solve")
@@ -84,10 +87,10 @@ def unavailable(monkeypatch: pytest.MonkeyPatch, missing: set[int]) -> None:
     """Make paper_case raise, as the path problem's cases do until they are implemented."""
     real = reproduction.paper_case
 
-    def paper_case(k, arm=None):
+    def paper_case(k, arm=None, formulation="constrained"):
         if k in missing:
             raise InputError(f"paper case {k} is the path problem (example 2), not implemented yet")
-        return real(k, arm=arm)
+        return real(k, arm=arm, formulation=formulation)
 
     monkeypatch.setattr(reproduction, "paper_case", paper_case)
 
@@ -187,6 +190,7 @@ def test_the_command_line_exits_1_naming_the_case(stand_in: dict[int, str], draw
     ({"tol": 0.0}, "tol must lie in (0, 1), got 0.0"),
     ({"magnification": -1.0}, "magnification must be a positive number, got -1.0"),
     ({"n_modes": 0}, "n_modes must be an integer >= 1, got 0"),
+    ({"formulation": "rigid"}, "formulation must be one of constrained, elastic, got 'rigid'"),
 ])
 def test_bad_arguments_write_nothing(tmp_path: Path, arguments: dict, message: str) -> None:
     out = tmp_path / "results"
@@ -223,18 +227,171 @@ def test_the_table_sets_the_papers_figures_beside_ours(quick: pinflex.Solution) 
     assert "- the animations draw the beam's deflection magnified 10 times" in markdown
 
 
-def test_the_tracking_error_of_a_path_problem_is_measured() -> None:
-    """For a problem with a desired path the table gets our largest tracking error (the paper
-    gives 12.7 mm for case 5), from the problem's own tracking_error."""
-    t = np.linspace(0.0, 1.0, 5)
-    error = np.zeros((5, 2))
-    error[3] = [0.003, 0.004]
-    problem = SimpleNamespace(tracking_error=lambda x, times: (error, None))
-    solution = SimpleNamespace(problem=problem, x=np.zeros((5, 2)), t=t,
-                               metrics=lambda: {"cost": 1.0})
-    assert reproduction._metrics(solution) == {"cost": 1.0, "max_tracking_error_mm": 5.0}
-    given = SimpleNamespace(problem=problem, metrics=lambda: {"max_tracking_error_mm": 2.0})
-    assert reproduction._metrics(given) == {"max_tracking_error_mm": 2.0}
+def test_the_deflection_is_measured_signed_averaged_and_by_its_first_peak(
+        quick: pinflex.Solution) -> None:
+    metrics = reproduction._metrics(quick)
+    assert {k: v for k, v in metrics.items() if k in quick.metrics()} == quick.metrics()
+    low, high = metrics["deflection_range_mm"]
+    assert low == pytest.approx(1e3 * quick.delta.min()) and high == pytest.approx(1e3 * quick.delta.max())
+    assert max(-low, high) == pytest.approx(metrics["max_deflection_mm"])
+    assert 0 < metrics["mean_abs_deflection_mm"] < metrics["max_deflection_mm"]
+    assert 0 < metrics["first_deflection_peak_s"] <= metrics["deflection_peak_times_s"][0]
+
+
+def test_the_first_peak_skips_ripple_below_a_tenth_of_the_largest() -> None:
+    t = np.linspace(0.0, 1.0, 11)
+    values = np.array([0.0, 0.05, 0.0, -0.5, -1.0, -0.4, 0.3, 2.0, 1.0, 0.5, 0.0])
+    assert reproduction.first_peak(t, values) == pytest.approx(0.4)       # |-1.0| at 0.4 s
+    assert reproduction.first_peak(t, values, share=0.6) == pytest.approx(0.7)
+    assert reproduction.first_peak(t, np.zeros(11)) is None
+    assert reproduction.first_peak(t, t) is None                           # no peak inside
+
+
+def synthetic(k: int, metrics: dict, formulation: str = "constrained") -> dict:
+    return {"pinflex": "0", "seconds": 1.0, "overlays": {}, "complete": True,
+            "settings": {"cases": [k], "n_modes": 1, "tol": 1e-3, "html": False,
+                         "magnification": 10.0, "formulation": formulation},
+            "cases": [{"case": k, "paper": PAPER[k], "status": "converged", "metrics": metrics,
+                       "seconds": 1.0, "formulation": formulation}]}
+
+
+def table_rows(markdown: str) -> dict[tuple[str, str], tuple[str, str]]:
+    """{(case, measure): (pinflex, paper)} of the comparison table (case filled down)."""
+    rows, case = {}, ""
+    for line in markdown.split("## Figures")[1].splitlines():
+        if line.startswith("| ") and not line.startswith("| case"):
+            cells = [cell.strip() for cell in line.strip().strip("|").split(" | ")]
+            case = cells[0] or case
+            rows[(case, cells[1])] = (cells[2], cells[3])
+    return rows
+
+
+def test_the_table_of_a_path_case_gives_example_2s_figures(quick: pinflex.Solution) -> None:
+    """The rows of a path case, the paper's signed deflections and its bounds (stand-in metrics:
+    the real ones are the test below)."""
+    metrics = {**reproduction._metrics(quick), "max_tracking_error_mm": 17.5,
+               "max_path_deviation_mm": 2e-6, "tracking_violation_mm": 1.5}
+    rows = table_rows(results_markdown(synthetic(5, metrics)))
+    assert rows[("5", "delta min, max mm")][1] == "-12.46, –"
+    assert rows[("5", "max tracking error mm (elastic tip)")] == ("17.50", "12.7")
+    assert rows[("5", "max path deviation mm (rigid tip)")] == ("2.0e-06", "0 (held on the path)")
+    assert rows[("5", "max \\|tau_i\\| N m")][1] == "0.088 (max over the joints)"
+    torque = ", ".join(f"{v:.3g}" for v in metrics["torque_violation_Nm"])
+    # the paper's 0.088 N m breaks 0.06 N m; its 12.7 mm keeps within 16 mm
+    assert rows[("5", "limit violations (0.06 N m, 16 mm)")] == (
+        f"torque {torque} N m; tracking 1.5 mm", "torque 0.028 N m")
+    assert ("5", "rigid-tip path cm") not in rows and ("5", "limit violations") not in rows
+    rows = table_rows(results_markdown(synthetic(6, metrics, "elastic")))
+    assert rows[("6", "delta min, max mm")][1] == "-2.7, 4.1"
+    assert rows[("6", "mean \\|delta\\| mm")] == (f"{metrics['mean_abs_deflection_mm']:.3f}", "1.44")
+    assert rows[("6", "max path deviation mm (rigid tip)")] == ("2.0e-06", "–")
+    assert rows[("6", "limit violations (0.06 N m, 16 mm)")][1] == "–"
+    rows = table_rows(results_markdown(synthetic(8, metrics)))
+    assert rows[("8", "J")][1] == "1.29"
+    assert rows[("8", "limit violations (0.06 N m, 16 mm)")][1] == "none"
+    assert rows[("8", "first deflection peak (overshoot) s")][1] == "0.12"
+
+
+@pytest.fixture(scope="module")
+def path_case(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    """reproduce(cases=(8,), tol=1e-3, n_modes=1), the paper's constrained case 8 solved for
+    real on its own branch only (a few seconds; every branch takes about 20 s), no HTML."""
+    folder = tmp_path_factory.mktemp("path_case")
+    real = reproduction.solve
+
+    def one_branch(problem, tol, workers=None, progress=None):
+        return real(problem, tol=tol, workers=workers, progress=progress, branches=False)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(reproduction, "solve", one_branch)
+        results = reproduce(folder, cases=(8,), tol=1e-3, n_modes=1, html=False)
+    return folder, results
+
+
+def test_a_path_case_is_reproduced_with_its_rows(path_case: tuple[Path, dict]) -> None:
+    folder, results = path_case
+    assert results["settings"]["formulation"] == "constrained"
+    (entry,) = results["cases"]
+    assert entry["status"] == "converged" and entry["formulation"] == "constrained"
+    assert entry["weights"] == {"w_phi": 1.0, "w_tau": 14.0, "w_e": 40.0}
+    m = entry["metrics"]
+    saved = pinflex.load_solution(folder / "case8")
+    assert type(saved.problem) is pinflex.PathConstrained
+    again = json.loads(json.dumps(saved.metrics()))
+    assert m["cost_terms"] == pytest.approx(again.pop("cost_terms"), rel=1e-12)
+    assert {k: m[k] for k in again} == again
+    # the rigid tip is held on the path, so the elastic tip's error is the deflection
+    assert m["max_path_deviation_mm"] < 1e-3
+    assert m["max_tracking_error_mm"] == pytest.approx(m["max_deflection_mm"], rel=1e-3)
+    assert m["deflection_range_mm"][0] < 0 < m["deflection_range_mm"][1]
+    assert (folder / "figures" / "case8_tracking_error.png").is_file()
+    markdown = (folder / "results.md").read_text()
+    assert "Cases 5-8 in the **constrained** formulation, the paper's" in markdown
+    rows = table_rows(markdown)
+    low, high = m["deflection_range_mm"]
+    assert rows[("8", "delta min, max mm")] == (f"{low:.2f}, {high:.2f}", "–")
+    assert rows[("8", "max tracking error mm (elastic tip)")] == (f"{m['max_tracking_error_mm']:.2f}",
+                                                                  "–")
+    assert rows[("8", "max path deviation mm (rigid tip)")][1] == "0 (held on the path)"
+    assert rows[("8", "J")] == (f"{m['cost']:.6g}", "1.29")
+    over = [v for v in m["torque_violation_Nm"] if v > 0]
+    assert rows[("8", "limit violations (0.06 N m, 16 mm)")] == (
+        "none" if not over and m["tracking_violation_mm"] == 0 else rows[("8", "limit violations "
+                                                                      "(0.06 N m, 16 mm)")][0],
+        "none")
+    assert m["tracking_violation_mm"] == 0.0                       # 1 mode: about 4 mm of 16
+    for measure in ("max \\|delta\\| mm", "mean \\|delta\\| mm", "first deflection peak (overshoot) s",
+                    "max \\|dtheta_i\\| rad/s", "max \\|tau_i\\| N m", "the paper's remark"):
+        assert ("8", measure) in rows, measure
+
+
+def test_the_elastic_formulation_is_recorded(stand_in: dict[int, str], drawn: list[dict],
+                                             monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    asked = []
+    real = reproduction.paper_case
+
+    def paper_case(k, arm=None, formulation="constrained"):
+        asked.append((k, formulation))
+        return real(k, arm=arm, formulation=formulation)
+
+    monkeypatch.setattr(reproduction, "paper_case", paper_case)
+    results = reproduce(tmp_path, cases=(4, 5), html=False, n_modes=1, formulation="elastic")
+    assert asked == [(4, "elastic"), (5, "elastic")]
+    assert results["settings"]["formulation"] == "elastic"
+    assert "formulation" not in results["cases"][0] and results["cases"][1]["formulation"] == "elastic"
+    assert "Cases 5-8 in the **elastic** formulation" in (tmp_path / "results.md").read_text()
+    results = reproduce(tmp_path, cases=(4,), html=False, n_modes=1)
+    assert "formulation" not in (tmp_path / "results.md").read_text()
+
+
+def test_the_command_line_passes_the_formulation(stand_in: dict[int, str], drawn: list[dict],
+                                                 tmp_path: Path,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    status = main(["reproduce", "--out", str(tmp_path), "--cases", "5", "--modes", "1",
+                   "--formulation", "elastic", "--no-html", "--quiet"])
+    assert status == 0
+    assert json.loads((tmp_path / "results.json").read_text())["settings"]["formulation"] == "elastic"
+    with pytest.raises(SystemExit):
+        main(["reproduce", "--formulation", "rigid"])
+    assert "argument --formulation: invalid choice: 'rigid'" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_a_reduced_path_case_through_the_command_line(tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    """``pinflex reproduce --cases 8 --tol 1e-3 --modes 1``: every branch, about 20-40 s."""
+    status = main(["reproduce", "--out", str(tmp_path), "--cases", "8", "--tol", "1e-3",
+                   "--modes", "1", "--no-html", "--quiet"])
+    out, _ = capsys.readouterr()
+    assert status == 0
+    assert re.fullmatch(r"case 8: converged, J = [\d.e-]+, max \|delta\| \d+\.\d{3} mm, max tracking "
+                        r"error \d+\.\d\d mm, branch [+-]{2} \(\d+\.\d s\)", out.splitlines()[0])
+    rows = table_rows((tmp_path / "results.md").read_text())
+    for measure in ("delta min, max mm", "max tracking error mm (elastic tip)",
+                    "max path deviation mm (rigid tip)", "limit violations (0.06 N m, 16 mm)"):
+        assert ("8", measure) in rows, measure
+    metrics = json.loads((tmp_path / "results.json").read_text())["cases"][0]["metrics"]
+    assert metrics["max_path_deviation_mm"] < 1e-3 and metrics["tracking_violation_mm"] == 0.0
 
 
 @pytest.mark.slow
@@ -246,6 +403,7 @@ def test_full_reproduction(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     results = json.loads((tmp_path / "results.json").read_text())
     assert [e["case"] for e in results["cases"]] == list(CASES)
     assert results["settings"]["tol"] == 1e-6 and results["settings"]["n_modes"] == 2
+    assert results["settings"]["formulation"] == "constrained"
     for entry in results["cases"]:
         k = entry["case"]
         assert entry["status"] in ("converged", "not available"), entry
@@ -262,3 +420,11 @@ def test_full_reproduction(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     deflection = {e["case"]: e["metrics"]["max_deflection_mm"] for e in results["cases"][:4]}
     assert deflection == pytest.approx({1: 2.25, 2: 4.22, 3: 9.00, 4: 9.51}, abs=0.01)
     assert "case 4 [" in err and "refining to tol 1e-06" in err
+
+
+def test_reproduce_and_read_problem_are_exported_without_importing_matplotlib() -> None:
+    assert pinflex.reproduce is reproduce
+    assert pinflex.read_problem is pinflex.problem_file.read_problem
+    script = ("import sys, pinflex; assert 'matplotlib' not in sys.modules; pinflex.reproduce; "
+              "assert 'matplotlib' in sys.modules")
+    subprocess.run([sys.executable, "-c", script], check=True, timeout=60)
