@@ -270,7 +270,7 @@ class PathConstrained(PathTracking):
                              "path leaves no freedom to optimise (it needs at least 3)")
         super().__init__(arm, path, weights, goal_angles=goal_angles)
         if "singular" in self.start.note:
-            raise InputError(f"the path starts at {tuple(np.round(self.start.position, 4))}, a "
+            raise InputError(f"the path starts at {tuple(self.start.position.round(4).tolist())}, a "
                              "singular pose of the arm, where the rigid tip cannot be held on "
                              "a path; start it later along the path (paper_path(start_angle="
                              "...)) or use PathTracking")

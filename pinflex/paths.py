@@ -168,7 +168,7 @@ class CircularArc(TipPath):
                 "duration": self.duration}
 
     def __repr__(self) -> str:
-        return (f"CircularArc(centre={tuple(self.centre.round(4))}, radius={self.radius:g}, "
+        return (f"CircularArc(centre={tuple(self.centre.round(4).tolist())}, radius={self.radius:g}, "
                 f"angles {self.start_angle:.4f} -> {self.end_angle:.4f} rad, {self.duration:g} s)")
 
 

@@ -232,11 +232,11 @@ class PointToPoint(OptimalControlProblem):
             raise InputError(f"{name} must be a pinflex.Tip or pinflex.Joints, got {end!r}")
         position = end.position
         if not np.all(np.isfinite(position)):
-            raise InputError(f"{name} tip position must be finite, got {tuple(position)}")
+            raise InputError(f"{name} tip position must be finite, got {tuple(position.tolist())}")
         reach = float(np.linalg.norm(arm.rigid_tip(np.zeros(arm.n_joints))))
         distance = float(np.linalg.norm(position))
         if distance > reach * (1.0 + 1e-12):
-            raise InputError(f"{name} tip position {tuple(position)} is out of reach: "
+            raise InputError(f"{name} tip position {tuple(position.tolist())} is out of reach: "
                              f"{distance:.4g} m from the base, the arm reaches {reach:.4g} m")
         if abs(distance - reach) <= 1e-9 * reach:
             theta = np.zeros(arm.n_joints)
@@ -245,7 +245,7 @@ class PointToPoint(OptimalControlProblem):
                                "stretched (singular) pose: its only inverse kinematics, fixed")
         theta = inverse_kinematics(arm, position, reference)
         if theta is None:
-            raise InputError(f"{name} tip position {tuple(position)} is not reachable by the "
+            raise InputError(f"{name} tip position {tuple(position.tolist())} is not reachable by the "
                              "arm's inverse kinematics")
         if np.linalg.svd(arm.tip_jacobian(theta), compute_uv=False)[-1] < 1e-8:
             return ResolvedEnd("joints", theta, position,

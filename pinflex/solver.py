@@ -136,7 +136,7 @@ def _coarse_solve(problem: PointToPoint, tol: float, max_nodes: int,
                   say: Progress | None) -> tuple[BVPResult, list[dict]]:
     say = say or (lambda message: None)
     t, y, p = problem.initial_guess()
-    direct = solve_canonical(problem, t, y, p, tol=tol, max_nodes=max_nodes)
+    direct = _probed_solve(problem, t, y, p, tol, max_nodes)
     steps = [{"weights": vars(problem.weights).copy(), "converged": direct.success}]
     if direct.success:
         return direct, steps
@@ -170,6 +170,19 @@ def _coarse_solve(problem: PointToPoint, tol: float, max_nodes: int,
                 attempt.message += f" (continuation stopped at homotopy {s:.3f})"
                 return attempt, steps
     return current, steps
+
+
+def _probed_solve(problem: PointToPoint, t: np.ndarray, y: np.ndarray, p: np.ndarray,
+                  tol: float, max_nodes: int) -> BVPResult:
+    """solve_bvp at ``tol`` from a guess, after a probe at 10 tol on at most a third of the
+    nodes: a guess that is going nowhere (the wrong branch, say) fails the probe cheaply
+    instead of refining to max_nodes first, and one that is not starts the real solve close."""
+    probe = solve_canonical(problem, t, y, p, tol=min(10.0 * tol, 0.5),
+                            max_nodes=max(max_nodes // 3, 2 * t.size))
+    if not probe.success:
+        return probe
+    return solve_canonical(problem, probe.t, probe.y, probe.parameters, tol=tol,
+                           max_nodes=max_nodes)
 
 
 _WIDTHS = (0.1, 0.03, 0.01, 0.003, 0.001, 0.0)      # torque saturation width / limit
