@@ -79,6 +79,22 @@ class ArmData:
             self.fext.append(pin.Force.Zero())
 
 
+@dataclass
+class _FrameMotion:
+    """A frame's raw motion at m states (:meth:`FlexibleArm._local_frame_motion`): spatial
+    velocity and acceleration (m, 6) in LOCAL axes; the derivatives d v / d theta, d a / d
+    theta, d a / d dtheta and the Jacobian (m, 6, N); the placement (m, 3), (m, 3, 3)."""
+
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jacobian: np.ndarray | None = None
+    v_dq: np.ndarray | None = None
+    a_dq: np.ndarray | None = None
+    a_dv: np.ndarray | None = None
+    origin: np.ndarray | None = None
+    rotation: np.ndarray | None = None
+
+
 @dataclass(frozen=True)
 class AccelerationControlDerivatives:
     """R1, R2 and their first derivatives (shapes for N joints, M modes, n = N + M).
@@ -250,30 +266,11 @@ class FlexibleArm:
         the classical acceleration adds omega x v there, and the rotation R(alpha) to the base,
         alpha the frame's angle about z, adds dR/dalpha x (d alpha / d theta) to each derivative.
         """
-        model, d = self.model, (data or self._data).pin
-        m, nj = len(theta), self.n_joints
-        frame, local, shape = self.tip_frame, pin.LOCAL, (6, nj)
-        origin, rotation = np.empty((m, 3)), np.empty((m, 3, 3))
-        velocity, acceleration = np.empty((m, 6)), np.empty((m, 6))
-        jacobian = np.empty((m, 6, nj))
-        if derivatives:
-            v_dq, a_dq, a_dv = (np.empty((m, 6, nj)) for _ in range(3))
-        for k in range(m):
-            if derivatives:
-                pin.computeForwardKinematicsDerivatives(model, d, theta[k], dtheta[k], ddtheta[k])
-                parts = pin.getFrameAccelerationDerivatives(model, d, frame, local)
-                v_dq[k] = parts[0].reshape(shape)
-                a_dq[k] = parts[1].reshape(shape)
-                a_dv[k] = parts[2].reshape(shape)
-                jacobian[k] = parts[3].reshape(shape)
-            else:
-                jacobian[k] = pin.computeFrameJacobian(model, d, theta[k], frame,
-                                                       local).reshape(shape)
-                pin.forwardKinematics(model, d, theta[k], dtheta[k], ddtheta[k])
-            velocity[k] = pin.getFrameVelocity(model, d, frame, local).vector
-            acceleration[k] = pin.getFrameAcceleration(model, d, frame, local).vector
-            placement = pin.updateFramePlacement(model, d, frame)
-            origin[k], rotation[k] = placement.translation, placement.rotation
+        raw = self._local_frame_motion(data or self._data, self.tip_frame, theta, dtheta,
+                                       ddtheta, derivatives, jacobian=True, placement=True)
+        origin, rotation, velocity, acceleration = (raw.origin, raw.rotation, raw.velocity,
+                                                    raw.acceleration)
+        jacobian, v_dq, a_dq, a_dv = raw.jacobian, raw.v_dq, raw.a_dq, raw.a_dv
         planar = rotation[:, :2, :2]                  # R(alpha) in the plane
         v, omega = velocity[:, :2], velocity[:, 5:6]
         classical = acceleration[:, :2] + omega * _perpendicular(v)       # a + omega x v
@@ -545,42 +542,61 @@ class FlexibleArm:
         The loop only calls Pinocchio and stores its raw output: the planar rows and the
         gravity are taken afterwards over the whole batch, where numpy does them at once.
         """
-        model, d = self.model, data.pin
-        m, nj = len(theta), self.n_joints
-        frame, local, shape = self.flexible_frame, pin.LOCAL, (6, nj)
-        velocity, acceleration = np.empty((m, 6)), np.empty((m, 6))
-        rotation = np.empty((m, 3, 3)) if self._in_plane_gravity else None
-        if derivatives:
-            v_dq, a_dq, a_dv, a_da = (np.empty((m, 6, nj)) for _ in range(4))
-        for k in range(m):
-            if derivatives:
-                pin.computeForwardKinematicsDerivatives(model, d, theta[k], dtheta[k], ddtheta[k])
-                parts = pin.getFrameAccelerationDerivatives(model, d, frame, local)
-                v_dq[k] = parts[0].reshape(shape)
-                a_dq[k] = parts[1].reshape(shape)
-                a_dv[k] = parts[2].reshape(shape)
-                a_da[k] = parts[3].reshape(shape)
-            else:
-                pin.forwardKinematics(model, d, theta[k], dtheta[k], ddtheta[k])
-            velocity[k] = pin.getFrameVelocity(model, d, frame, local).vector
-            acceleration[k] = pin.getFrameAcceleration(model, d, frame, local).vector
-            if rotation is not None:
-                rotation[k] = d.oMi[self.flexible_joint].rotation
+        raw = self._local_frame_motion(data, self.flexible_frame, theta, dtheta, ddtheta,
+                                       derivatives, placement=self._in_plane_gravity)
+        velocity, acceleration, rotation = raw.velocity, raw.acceleration, raw.rotation
         motion = np.concatenate((velocity, acceleration), axis=1)[:, _PLANAR_MOTION]
         if rotation is not None:
             gravity_local = np.einsum("kji,j->ki", rotation, self.gravity)[:, :2]   # R^T g
             motion[:, 3:5] -= gravity_local
         if not derivatives:
             return motion
-        jacobian = a_da[:, _PLANAR]                   # d nu / d dtheta = d dnu / d u
-        motion_dtheta = np.concatenate((v_dq[:, _PLANAR], a_dq[:, _PLANAR]), axis=1)
-        motion_ddtheta = np.concatenate((jacobian, a_dv[:, _PLANAR]), axis=1)
+        jacobian = raw.jacobian[:, _PLANAR]           # d nu / d dtheta = d dnu / d u
+        motion_dtheta = np.concatenate((raw.v_dq[:, _PLANAR], raw.a_dq[:, _PLANAR]), axis=1)
+        motion_ddtheta = np.concatenate((jacobian, raw.a_dv[:, _PLANAR]), axis=1)
         if rotation is not None:
             # d(R^T g)/d angle = (g_y, -g_x) in frame N, and the accelerations carry -R^T g.
             rotation_rate = jacobian[:, 2]            # d(angle of frame N) / d theta
             motion_dtheta[:, AX] -= gravity_local[:, 1:2] * rotation_rate
             motion_dtheta[:, AY] += gravity_local[:, 0:1] * rotation_rate
         return motion, motion_dtheta, motion_ddtheta, jacobian
+
+    def _local_frame_motion(self, data: ArmData, frame: int, theta: np.ndarray,
+                            dtheta: np.ndarray, ddtheta: np.ndarray, derivatives: bool,
+                            jacobian: bool = False, placement: bool = False) -> _FrameMotion:
+        """Pinocchio's spatial motion of ``frame`` in its LOCAL axes at m joint states, one
+        pass per state that only calls Pinocchio and stores its raw output (what is made of it
+        is done over the whole batch, where numpy does it at once). The Jacobian comes with
+        the derivatives, or on its own with ``jacobian``; the placement with ``placement``."""
+        model, d = self.model, data.pin
+        m, nj = len(theta), self.n_joints
+        local, shape = pin.LOCAL, (6, nj)
+        raw = _FrameMotion(np.empty((m, 6)), np.empty((m, 6)))
+        if derivatives or jacobian:
+            raw.jacobian = np.empty((m, 6, nj))
+        if derivatives:
+            raw.v_dq, raw.a_dq, raw.a_dv = (np.empty((m, 6, nj)) for _ in range(3))
+        if placement:
+            raw.origin, raw.rotation = np.empty((m, 3)), np.empty((m, 3, 3))
+        for k in range(m):
+            if derivatives:
+                pin.computeForwardKinematicsDerivatives(model, d, theta[k], dtheta[k], ddtheta[k])
+                parts = pin.getFrameAccelerationDerivatives(model, d, frame, local)
+                raw.v_dq[k] = parts[0].reshape(shape)
+                raw.a_dq[k] = parts[1].reshape(shape)
+                raw.a_dv[k] = parts[2].reshape(shape)
+                raw.jacobian[k] = parts[3].reshape(shape)
+            else:
+                if jacobian:
+                    raw.jacobian[k] = pin.computeFrameJacobian(model, d, theta[k], frame,
+                                                               local).reshape(shape)
+                pin.forwardKinematics(model, d, theta[k], dtheta[k], ddtheta[k])
+            raw.velocity[k] = pin.getFrameVelocity(model, d, frame, local).vector
+            raw.acceleration[k] = pin.getFrameAcceleration(model, d, frame, local).vector
+            if placement:
+                pose = pin.updateFramePlacement(model, d, frame)
+                raw.origin[k], raw.rotation[k] = pose.translation, pose.rotation
+        return raw
 
     def _rnea_batch(self, data: ArmData, theta: np.ndarray, dtheta: np.ndarray,
                     ddtheta: np.ndarray, wrench: np.ndarray, derivatives: bool = False):

@@ -32,6 +32,7 @@ from .arm import load_paper_arm
 from .errors import InputError, PinflexError
 from .plots import save_figures
 from .problems import FORMULATIONS, PAPER_START_NUDGE, paper_case
+from .solution import json_value
 from .solver import solve
 from .visualisation import export_html
 
@@ -146,7 +147,7 @@ def _write(out: Path, results: dict, begin: float, complete: bool) -> None:
     results["converged"] = not results["not_converged"]
     results["complete"] = complete
     results["seconds"] = time.perf_counter() - begin
-    (out / "results.json").write_text(json.dumps(results, indent=2, default=_plain) + "\n")
+    (out / "results.json").write_text(json.dumps(results, indent=2, default=json_value) + "\n")
     (out / "results.md").write_text(results_markdown(results))
 
 
@@ -263,12 +264,6 @@ def _version() -> str:
     return __version__
 
 
-def _plain(value: object) -> object:
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    return str(value)
 
 
 # ---------------------------------------------------------------------------------------------

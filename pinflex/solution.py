@@ -184,7 +184,7 @@ class Solution:
         meta = {"format": FORMAT_VERSION, "problem": self.problem.to_dict(),
                 "converged": self.converged, "branch": self.branch, "metrics": self.metrics(),
                 "diagnostics": self.diagnostics}
-        path.with_suffix(".json").write_text(json.dumps(meta, indent=2, default=_plain))
+        path.with_suffix(".json").write_text(json.dumps(meta, indent=2, default=json_value))
         return path
 
 
@@ -209,7 +209,9 @@ def load_solution(path: str | Path) -> Solution:
                     diagnostics=meta.get("diagnostics", {}))
 
 
-def _plain(value: object) -> object:
+def json_value(value: object) -> object:
+    """``json.dumps``'s ``default``: numpy arrays and scalars as plain lists and numbers,
+    anything else as its text."""
     if isinstance(value, np.ndarray):
         return value.tolist()
     if isinstance(value, np.generic):
