@@ -625,13 +625,26 @@ class FlexibleArm:
         dtau_da[:, lower[0], lower[1]] = dtau_da[:, upper[0], upper[1]]  # Pinocchio fills the upper
         return tau, dtau_dq, dtau_dv, dtau_da
 
+    # One state: the same as the batches with m = 1, without their bookkeeping (a single
+    # state's B and h are evaluated often enough, in simulations, for it to count).
     def _frame_motion(self, data: ArmData, theta: np.ndarray, dtheta: np.ndarray,
                       ddtheta: np.ndarray) -> np.ndarray:
-        return self._kinematics_batch(data, theta[None], dtheta[None], ddtheta[None])[0]
+        model, d, frame = self.model, data.pin, self.flexible_frame
+        pin.forwardKinematics(model, d, theta, dtheta, ddtheta)
+        motion = np.concatenate((pin.getFrameVelocity(model, d, frame, pin.LOCAL).vector,
+                                 pin.getFrameAcceleration(model, d, frame, pin.LOCAL).vector)
+                                )[_PLANAR_MOTION]
+        if self._in_plane_gravity:
+            rotation = pin.updateFramePlacement(model, d, frame).rotation
+            motion[3:5] -= (rotation.T @ self.gravity)[:2]
+        return motion
 
     def _rnea(self, data: ArmData, theta: np.ndarray, dtheta: np.ndarray, ddtheta: np.ndarray,
               wrench: np.ndarray) -> np.ndarray:
-        return self._rnea_batch(data, theta[None], dtheta[None], ddtheta[None], wrench[None])[0]
+        force = data.fext[self.flexible_joint]
+        force.linear = np.array([-wrench[0], -wrench[1], 0.0])
+        force.angular = np.array([0.0, 0.0, -wrench[2]])
+        return pin.rnea(self.model, data.pin, theta, dtheta, ddtheta, data.fext).copy()
 
     def _vector(self, value: object, size: int, name: str) -> np.ndarray:
         array = _float_array(value, name)
