@@ -239,3 +239,15 @@ def test_fun_jac_uses_the_exact_costate_columns(one_mode_arm, rng):
     np.testing.assert_allclose(jacobian[:, 8:], np.transpose(unscaled, (1, 2, 0))
                                * scale[None, 8:, None] / scale[:, None, None], rtol=1e-12)
     assert system.counts.jacobian_nodes == 4 * 9                 # state columns only differenced
+
+
+def test_shared_among_processes_the_solve_is_the_same(problem):
+    """The branches' coarse solves run side by side and large meshes are split among
+    workers: neither may change the answer."""
+    serial = pinflex.solve(problem, tol=1e-4, workers=1)
+    shared = pinflex.solve(problem, tol=1e-4, workers=2)
+    assert serial.converged and shared.converged
+    assert shared.branch == serial.branch
+    assert shared.cost == pytest.approx(serial.cost, rel=1e-6)
+    assert [trial["converged"] for trial in shared.diagnostics["branches"]] == \
+        [trial["converged"] for trial in serial.diagnostics["branches"]]
