@@ -49,8 +49,14 @@ Progress = Callable[[str], None]
 
 def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
           coarse_tol: float = 1e-2, max_nodes: int = 50000, coarse_max_nodes: int = 1000,
-          workers: int | None = None, progress: Progress | None = None) -> Solution:
+          workers: int | None = None, progress: Progress | None = None,
+          guess: Solution | None = None) -> Solution:
     """Solve ``problem`` by Pontryagin's principle; see the module docstring for the strategy.
+
+    ``guess``, a solution of a neighbouring problem (other weights, say) on the same arm,
+    warm-starts the coarse stage instead of the default guesses: its states, costates and
+    multipliers at the same fraction of the duration. If that coarse solve fails, the default
+    guesses are tried as usual (the diagnostics say so).
 
     ``coarse_max_nodes`` bounds the coarse stage's mesh: a coarse solve that needs more is
     diverging, and giving up early is what keeps a failed branch or continuation step cheap.
@@ -72,9 +78,22 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
     candidates = base.branch_problems() if branches else [base]
     trials, best = [], None
     nj = problem.arm.n_joints
-    say(f"coarse solves (tol {coarse_tol:g}) from the guesses on branch"
-        f"{'es' if len(candidates) > 1 else ''} "
-        + ", ".join(candidate.branch_label() for candidate in candidates))
+    if guess is not None:
+        warm = _warm_start(base, guess, coarse_tol, coarse_max_nodes)
+        cost = _cost(base, warm) if warm.success else None
+        final = warm.y[:nj, -1]
+        trials.append({"seed_branch": "warm start", "branch": base.branch_label(final),
+                       "converged": warm.success, "cost": cost,
+                       "final_joint_angles": final.tolist(), "continuation": [],
+                       "result": warm.describe()})
+        say("warm start: " + (f"J = {cost:.6g}" if warm.success
+                              else "failed; trying the default guesses"))
+        if warm.success:
+            best, candidates = (base, warm, cost), []
+    if candidates:
+        say(f"coarse solves (tol {coarse_tol:g}) from the guesses on branch"
+            f"{'es' if len(candidates) > 1 else ''} "
+            + ", ".join(candidate.branch_label() for candidate in candidates))
     coarse_results = _coarse_solves(candidates, coarse_tol, coarse_max_nodes, workers, say)
     for candidate, (result, steps) in zip(candidates, coarse_results):
         seed = candidate.branch_label()
@@ -92,7 +111,7 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
     diagnostics = {"branches": trials, "tol": tol, "coarse_tol": coarse_tol}
     if best is None:
         diagnostics["seconds"] = time.perf_counter() - start
-        return _failure(candidates[0], _failed_result(trials), diagnostics,
+        return _failure(base, _failed_result(trials), diagnostics,
                         "no branch converged at the coarse tolerance")
     candidate, coarse, _ = best
     if limited:
@@ -117,6 +136,23 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
 
 
 # ---------------------------------------------------------------------------------------------
+
+
+def _warm_start(problem: PointToPoint, guess: Solution, tol: float,
+                max_nodes: int) -> BVPResult:
+    """The coarse solve from a neighbouring problem's solution, resampled on 201 instants at
+    the same fractions of the duration."""
+    if not isinstance(guess, Solution):
+        raise InputError(f"guess must be a pinflex.Solution, got {type(guess).__name__}")
+    if guess.x.shape[1] != problem.n_state or guess.parameters.size != problem.n_parameters:
+        raise InputError(f"guess has {guess.x.shape[1]} states and {guess.parameters.size} "
+                         f"multipliers; this problem needs {problem.n_state} and "
+                         f"{problem.n_parameters}")
+    fraction = guess.t / guess.t[-1]
+    t = np.linspace(0.0, problem.duration, 201)
+    y = np.array([np.interp(t / problem.duration, fraction, column)
+                  for column in np.hstack([guess.x, guess.costate]).T])
+    return _probed_solve(problem, t, y, guess.parameters.copy(), tol, max_nodes)
 
 
 def _coarse_solves(candidates: list[PointToPoint], tol: float, max_nodes: int, workers: int,

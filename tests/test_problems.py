@@ -251,3 +251,17 @@ def test_shared_among_processes_the_solve_is_the_same(problem):
     assert shared.cost == pytest.approx(serial.cost, rel=1e-6)
     assert [trial["converged"] for trial in shared.diagnostics["branches"]] == \
         [trial["converged"] for trial in serial.diagnostics["branches"]]
+
+
+def test_a_neighbouring_solution_warm_starts_the_solve(problem, solution, one_mode_arm):
+    neighbour = problem.with_weights(Weights(70.0, 1.0, 40.0))
+    warm = pinflex.solve(neighbour, tol=1e-4, guess=solution)
+    cold = pinflex.solve(neighbour, tol=1e-4)
+    assert warm.converged and cold.converged
+    trials = warm.diagnostics["branches"]
+    assert [trial["seed_branch"] for trial in trials] == ["warm start"]   # no default guesses
+    assert warm.cost == pytest.approx(cold.cost, rel=1e-4)
+    other_arm = PointToPoint(pinflex.load_paper_arm(), Tip(1.4, 0.0), GOAL, 3.0,
+                             Weights(50.0, 1.0, 50.0))
+    with pytest.raises(InputError, match="guess has 8 states"):
+        pinflex.solve(other_arm, guess=solution)
