@@ -228,3 +228,17 @@ def test_constrained_exact_costate_columns_match_differences(one_mode_arm, rng, 
         numeric[:, :, j] = (rhs(costate + step) - rhs(costate - step)) / 2e-6
     exact = problem.costate_jacobian(x, costate, tt)
     np.testing.assert_allclose(exact, numeric, atol=1e-7 * np.abs(numeric).max())
+
+
+@pytest.mark.slow
+def test_hard_torque_limit_holds_on_a_path_too(one_mode_arm):
+    """Case 5's weights on the elastic formulation use up to 0.031 N m; held to 0.02 N m, the
+    saturated minimiser meets the limit exactly and the tip still follows the path."""
+    problem = PathTracking(one_mode_arm, paper_path(), PathWeights(1.0, 1.0, 100.0),
+                           torque_limit=0.02)
+    solution = pinflex.solve(problem, tol=1e-4, branches=False)
+    assert solution.converged, solution.diagnostics
+    assert solution.problem.torque_smoothing == 0.0              # the true saturation
+    assert solution.max_torque.max() <= 0.02 + 1e-9
+    assert solution.max_torque.max() > 0.02 - 1e-6               # and it is used
+    assert solution.metrics()["max_tracking_error_mm"] < 16.0
