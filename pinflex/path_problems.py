@@ -44,9 +44,8 @@ class PathWeights:
         check_weights(self)
 
 
-
 #: Weights of the paper's cases 5-8 (MODEL.md section 6). The paper gives numbers only for
-#: case 8; for 5-7 the dominant term is chosen to carry most of J (see docs/results.md).
+#: case 8; for 5-7 the dominant weight is 100 times the others (see docs/results.md).
 PAPER_PATH_WEIGHTS = {
     5: PathWeights(w_phi=1.0, w_tau=1.0, w_e=100.0),
     6: PathWeights(w_phi=100.0, w_tau=1.0, w_e=1.0),
