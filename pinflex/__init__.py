@@ -24,6 +24,7 @@ from .problems import Joints, PointToPoint, Tip, Weights, paper_case
 from .simulation import Simulation, simulate
 from .solution import Solution, load_solution
 from .solver import solve
+from .sweep import SweepResult, sweep
 from .visualisation import export_html
 
 __all__ = [
@@ -47,6 +48,7 @@ __all__ = [
     "SampledPath",
     "Simulation",
     "Solution",
+    "SweepResult",
     "Tip",
     "TipPath",
     "Weights",
@@ -60,6 +62,7 @@ __all__ = [
     "reproduce",
     "simulate",
     "solve",
+    "sweep",
     "write_urdf",
 ]
 

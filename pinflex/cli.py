@@ -5,6 +5,9 @@
                                          the paper's cases: solutions, figures, animations, tables
     pinflex solve PROBLEM.toml [--out DIR] [--tol T] [--no-html]
                                          a problem described in a TOML file (pinflex.problem_file)
+    pinflex sweep (PROBLEM.toml | --case K) --grid w_phi=1,10,100 [--grid ...] [--points FILE.toml]
+                  [--out DIR] [--tol T] [--workers N] [--restart] [--objectives a,b,c]
+                                         solve a problem over a grid of weights: measures, Pareto set
     pinflex animate SOLUTION [-o OUT.html] [--magnification X] [--fps F]
                                          a saved solution as an HTML animation
     pinflex model [URDF] [--modes M]     the arm's joints, masses, beam data and frequencies
@@ -219,6 +222,113 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _grid_option(text: str) -> tuple[str, list[float]]:
+    """'w_phi=1,10,100': a weight's name and its values."""
+    name, sep, values = text.partition("=")
+    try:
+        numbers = [float(v) for v in values.split(",") if v.strip()]
+    except ValueError:
+        numbers = []
+    if not sep or not name.strip() or not numbers:
+        raise argparse.ArgumentTypeError(f"not a weight and its values: {text!r} (e.g. "
+                                         "w_phi=1,10,100)")
+    return name.strip(), numbers
+
+
+def _sweep_weights(args: argparse.Namespace, problem) -> dict | list:
+    """The weight sets of 'pinflex sweep': --grid options, or a TOML file holding a [grid]
+    table (weight = [values]) or [[points]] (one table of weights each)."""
+    import tomllib
+
+    if args.points and args.grid:
+        raise InputError("give either --grid or --points, not both")
+    if args.grid:
+        grid: dict[str, list[float]] = {}
+        for name, values in args.grid:
+            if name in grid:
+                raise InputError(f"--grid {name} given twice")
+            grid[name] = values
+        return grid
+    if not args.points:
+        raise InputError("no weights to sweep: give --grid w_phi=1,10,100 (repeatable) or "
+                         "--points FILE.toml")
+    path = Path(args.points)
+    try:
+        table = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML: {exc}") from None
+    if ("grid" in table) == ("points" in table):
+        raise InputError(f"{path}: needs exactly one of a [grid] table or [[points]] tables")
+    if "grid" in table:
+        grid = table["grid"]
+        if not isinstance(grid, dict) or not all(isinstance(v, list) for v in grid.values()):
+            raise InputError(f"{path}: [grid] maps each weight to a list of values")
+        return grid
+    kind = problem._weights_type
+    points = table["points"]
+    if not isinstance(points, list) or not all(isinstance(p, dict) for p in points):
+        raise InputError(f"{path}: [[points]] must be tables of weights")
+    base = vars(problem.weights)
+    try:
+        return [kind(**dict(base, **point)) for point in points]
+    except TypeError as exc:
+        raise InputError(f"{path}: a point names an unknown weight ({exc}); {kind.__name__} has "
+                         f"{', '.join(base)}") from None
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .arm import load_paper_arm
+    from .problems import paper_case
+    from .sweep import DEFAULT_OBJECTIVES, OBJECTIVES, sweep, weight_points
+
+    if not 0.0 < args.tol < 1.0:
+        raise InputError(f"--tol must lie in (0, 1), got {args.tol:g}")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be a positive integer, got {args.workers}")
+    objectives = tuple(o.strip() for o in args.objectives.split(",")) if args.objectives \
+        else DEFAULT_OBJECTIVES
+    for name in (*objectives, args.x, args.y):
+        if name is not None and name not in OBJECTIVES:
+            raise InputError(f"unknown measure {name!r}: expected one of {', '.join(OBJECTIVES)}")
+    if (args.problem is None) == (args.case is None):
+        raise InputError("give a problem file or --case K (not both)")
+    if args.problem is not None:
+        if args.modes is not None:
+            raise InputError("--modes goes with --case (a problem file sets its arm's n_modes)")
+        problem = read_problem(args.problem)
+        default_out = Path(args.problem).parent / f"{Path(args.problem).stem}-sweep"
+    else:
+        if args.case not in PAPER_CASES:
+            raise InputError(f"the paper has cases 1 to 8, got {args.case}")
+        if args.modes is not None and args.modes < 1:
+            raise InputError(f"--modes must be a positive integer, got {args.modes}")
+        arm = load_paper_arm() if args.modes is None else load_paper_arm(n_modes=args.modes)
+        problem = paper_case(args.case, arm)
+        default_out = Path(f"case{args.case}-sweep")
+    weights = _sweep_weights(args, problem)
+    weight_points(problem, weights)  # checked before anything is printed or solved
+    out = _folder(Path(args.out) if args.out else default_out)
+    print(f"{problem.describe()}")
+    result = sweep(problem, weights, out=out, tol=args.tol, resume=not args.restart,
+                   progress=_progress(args.quiet), objectives=objectives,
+                   branches=not args.single_branch, max_workers=args.workers)
+    plot = result.save_plot(out / "tradeoff.png", x=args.x, y=args.y)
+    print(result.table())
+    print(f"Pareto set ({', '.join(objectives)}): points "
+          f"{', '.join(str(i) for i in result.pareto) or 'none'}")
+    print(f"wrote {out / 'sweep.jsonl'}, {out / 'points'}/ and {plot} ({result.seconds:.1f} s)")
+    for record in result.failed:
+        print(f"pinflex sweep: point {record['index']} ({_weights_line(record['weights'])}) "
+              f"failed: {' '.join(str(record['reason']).split())}", file=sys.stderr)
+    return 0 if result.converged else 1
+
+
+def _weights_line(weights: dict) -> str:
+    return ", ".join(f"{name}={value:g}" for name, value in weights.items())
+
+
 def _cmd_animate(args: argparse.Namespace) -> int:
     path = Path(args.solution)
     try:
@@ -321,6 +431,43 @@ def build_parser() -> argparse.ArgumentParser:
                      help="read and check the file, print the problem it describes, and stop")
     sol.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     sol.set_defaults(run=_cmd_solve)
+
+    swp = sub.add_parser(
+        "sweep", help="solve a problem over a grid or a list of weight sets",
+        description="Solve a problem (a TOML file, or the paper's --case K) for each weight set "
+                    "of a grid (--grid, repeatable: the product of the values) or of a list "
+                    "(--points FILE.toml: a [grid] table of weight = [values], or [[points]] "
+                    "tables), in parallel, neighbouring weights warm-starting each other. "
+                    "Writes DIR/sweep.jsonl (one line per finished point), DIR/points/ (each "
+                    "solution) and DIR/tradeoff.png; prints each point's measures and the Pareto "
+                    "set. Rerun the same command to resume an interrupted sweep. Exit status 1 "
+                    "if a point failed (the others are kept), 2 for an error in the input.")
+    swp.add_argument("problem", nargs="?", metavar="PROBLEM.toml",
+                     help="the problem file (see 'pinflex solve -h'); or --case")
+    swp.add_argument("--case", type=int, metavar="K", help="the paper's case K (1-8) instead")
+    swp.add_argument("--modes", type=int, default=None, metavar="M",
+                     help="with --case: assumed modes of the paper arm (default 2)")
+    swp.add_argument("--grid", type=_grid_option, action="append", default=[], metavar="W=V,V,..",
+                     help="a weight and its values, e.g. --grid w_phi=1,10,100 (repeatable; the "
+                          "weights not given keep the problem's)")
+    swp.add_argument("--points", metavar="FILE.toml", help="the weight sets from a TOML file")
+    swp.add_argument("--out", metavar="DIR", help="folder to write (default: beside the file, "
+                                                   "<name>-sweep, or ./case<K>-sweep)")
+    swp.add_argument("--tol", type=float, default=1e-6,
+                     help="solve_bvp tolerance of each final solve (default 1e-6)")
+    swp.add_argument("--workers", type=int, default=None, metavar="N",
+                     help="processes (default: the CPUs, at most 4)")
+    swp.add_argument("--objectives", metavar="A,B,..",
+                     help="the measures of the Pareto set, minimised (default "
+                          "peak_deflection_mm,torque_energy,peak_speed_rad_s)")
+    swp.add_argument("--x", metavar="MEASURE", help="the plot's x axis (default the first objective)")
+    swp.add_argument("--y", metavar="MEASURE", help="the plot's y axis (default the second)")
+    swp.add_argument("--restart", action="store_true",
+                     help="start afresh instead of resuming the sweep found in DIR")
+    swp.add_argument("--single-branch", action="store_true",
+                     help="cold starts from the goal's own inverse kinematics only (faster)")
+    swp.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    swp.set_defaults(run=_cmd_sweep)
 
     anim = sub.add_parser(
         "animate", help="write a saved solution as an HTML animation",
