@@ -7,11 +7,15 @@ The strategy, all automatic:
    one initial guess per elbow sign pattern of the goal's inverse kinematics (plus the solution
    nearest the start), solves each at a coarse tolerance and keeps the cheapest; the solution
    says which branch it is (signs of theta_2..theta_N at the goal). Pass ``branches=False`` to
-   keep the problem's own (``goal_angles``) branch.
-2. **Coarse solve with continuation.** From the default guess (quintic joint interpolation, no
-   deflection, zero costates), solve_bvp at ``coarse_tol``. If that fails, homotopy in the
-   weights: solve with the large weights capped at 100 w_tau, then walk them geometrically to
-   their targets, each step warm-started from the last, halving the step on failure.
+   keep the problem's own (``goal_angles``) branch. The seeds' coarse solves run side by side
+   in ``workers`` processes. ``guess=`` (a neighbouring problem's solution) replaces the seeds
+   by a warm start, and the seeds are the fallback if it fails.
+2. **Coarse solve with continuation.** From the default guess (the problem's own: quintic joint
+   interpolation, or the rigid tip on the path; no deflection, zero costates), solve_bvp at
+   ``coarse_tol``, after a probe at 10 coarse_tol on a third of the nodes, so that a seed going
+   nowhere fails cheaply. If that fails, homotopy in the weights: solve with the large weights
+   capped at 100 w_tau, then walk them geometrically to their targets, each step warm-started
+   from the last, halving the step on failure.
 3. **Limits.** With a torque or speed limit, steps 1-2 solve the problem without them, and a
    continuation walks the limits down from the unconstrained peaks, then sharpens them (the
    saturation's smoothing to zero, the speed barrier's weight down); see
