@@ -128,6 +128,13 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
             diagnostics["seconds"] = time.perf_counter() - start
             return _failure(candidate, coarse, diagnostics, "the continuation to the limits "
                             "did not converge")
+        short = _limits_short_of(candidate, target)
+        if short:
+            # the walk stopped before the limits asked for: a solution of a looser problem
+            # must not pass for one of this one
+            diagnostics["seconds"] = time.perf_counter() - start
+            return _failure(candidate, coarse, diagnostics, "the continuation stopped short "
+                            f"of the limits: {short}")
     say(f"best: guess on branch {candidate.branch_label()}; refining to tol {tol:g}")
     fine, stages = _refine(candidate, coarse, tol, coarse_tol, max_nodes, workers, say)
     diagnostics["refinement"] = _stage(fine)
@@ -336,6 +343,17 @@ def predicted_mesh(t: np.ndarray, residuals: np.ndarray, tol: float, order: floa
     parts = np.maximum(1, np.ceil((residuals / (safety * tol)) ** (1.0 / order))).astype(int)
     pieces = [np.linspace(a, b, k + 1)[:-1] for a, b, k in zip(t[:-1], t[1:], parts)]
     return np.concatenate([*pieces, t[-1:]])
+
+
+def _limits_short_of(reached: PointToPoint, target: PointToPoint) -> str:
+    """'' when ``reached`` holds ``target``'s torque and speed limits, else what it holds."""
+    gaps = []
+    for name in ("torque_limit", "speed_limit"):
+        wanted, held = getattr(target, name), getattr(reached, name)
+        if wanted is not None and (held is None or np.any(held > wanted * (1.0 + 1e-9))):
+            gaps.append(f"{name} {np.round(held, 4).tolist()} instead of "
+                        f"{np.round(wanted, 4).tolist()}")
+    return "; ".join(gaps)
 
 
 def _peaks(problem: PointToPoint, result: BVPResult) -> tuple[np.ndarray, np.ndarray]:
