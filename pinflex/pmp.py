@@ -2,7 +2,7 @@ r"""Pontryagin's maximum principle as a two-point boundary-value problem for ``s
 
 For a problem
 
-.. math::  \min_u J = \int_0^T L(x, u)\,dt, \quad \dot x = f(x, u), \quad
+.. math::  \min_u J = \int_0^T L(t, x, u)\,dt, \quad \dot x = f(t, x, u), \quad
            \psi(x(0), \lambda(0), x(T), \lambda(T), p) = 0,
 
 with the Hamiltonian :math:`H = L + \lambda^T f` strictly convex in u, the necessary conditions
@@ -17,7 +17,10 @@ constants p, such as the multipliers of end-point constraints in transversality 
 A problem supplies u* and, at u*, f, dH/dx and L (:meth:`OptimalControlProblem.canonical`), all
 vectorised over the mesh nodes; this module builds the canonical system, its Jacobian by forward
 differences of that analytic first-order right-hand side (all perturbations in one batched
-call), the boundary conditions' Jacobian by central differences, and runs ``solve_bvp``.
+call; the costate columns exactly where the problem gives them), the boundary conditions'
+Jacobian by central differences, and runs ``solve_bvp``. On large meshes the evaluations are
+shared among forked worker processes. A problem whose f or L depends on t (``time_varying``)
+has no constant Hamiltonian; dH/dt = dH/dt|explicit holds instead.
 """
 
 from __future__ import annotations
