@@ -24,7 +24,7 @@ from .problems import Joints, PointToPoint, Tip, Weights, paper_case
 from .simulation import Simulation, simulate
 from .solution import Solution, load_solution
 from .solver import solve
-from .sweep import SweepResult, sweep
+from .sweeps import SweepResult, sweep
 from .visualisation import export_html
 
 __all__ = [

@@ -281,7 +281,7 @@ def _sweep_weights(args: argparse.Namespace, problem) -> dict | list:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .arm import load_paper_arm
     from .problems import paper_case
-    from .sweep import DEFAULT_OBJECTIVES, OBJECTIVES, sweep, weight_points
+    from .sweeps import DEFAULT_OBJECTIVES, OBJECTIVES, sweep, weight_points
 
     if not 0.0 < args.tol < 1.0:
         raise InputError(f"--tol must lie in (0, 1), got {args.tol:g}")

@@ -25,8 +25,8 @@ Design:
   or a shared file system). On resume, a point with a record in ``sweep.jsonl``, or a saved
   solution from a chain that was interrupted before it returned, is not solved again, and a
   chain resumed part-way warm-starts from its last saved solution.
-- **Names.** ``pinflex.sweep`` is the function; import the module's other names from it
-  directly: ``from pinflex.sweep import pareto_front, load_sweep``.
+- **Names.** ``pinflex.sweep`` is the function, this module ``pinflex.sweeps``:
+  ``from pinflex.sweeps import pareto_front, load_sweep``.
 - **Failures.** A point that does not converge or raises is recorded with ``status`` "failed"
   and its ``reason``; the sweep goes on, and the chain's next point warm-starts from the last
   converged one.
