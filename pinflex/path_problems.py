@@ -116,9 +116,6 @@ class PathTracking(PointToPoint):
         error, jacobian = self.tracking_error(x, t)
         return self._gradient(x, error, jacobian), self._terms(x, tau, error)
 
-    def _state_cost_gradient(self, x: np.ndarray, t: np.ndarray | None) -> np.ndarray:
-        return self._gradient(x, *self.tracking_error(x, t))
-
     def cost_terms(self, x: np.ndarray, tau: np.ndarray,
                    t: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """The running cost's terms (deflection, torque, tracking) along a trajectory, (m,)."""

@@ -79,8 +79,7 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
     start = time.perf_counter()
     limited = problem.torque_limit is not None or problem.speed_limit is not None
     base = problem.without_limits() if limited else problem
-    candidates = base.branch_problems() if branches else [base]
-    trials, best = [], None
+    trials, best, candidates = [], None, []
     nj = problem.arm.n_joints
     if guess is not None:
         warm = _warm_start(base, guess, coarse_tol, coarse_max_nodes)
@@ -93,8 +92,10 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
         say("warm start: " + (f"J = {cost:.6g}" if warm.success
                               else "failed; trying the default guesses"))
         if warm.success:
-            best, candidates = (base, warm, cost), []
-    if candidates:
+            best = (base, warm, cost)
+    if best is None:
+        # the seeds only when there is no warm start, or it failed
+        candidates = base.branch_problems() if branches else [base]
         say(f"coarse solves (tol {coarse_tol:g}) from the guesses on branch"
             f"{'es' if len(candidates) > 1 else ''} "
             + ", ".join(candidate.branch_label() for candidate in candidates))
