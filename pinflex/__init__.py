@@ -15,6 +15,7 @@ from .arm import (
     load_paper_arm,
 )
 from .beam import EulerBernoulliBeam
+from .collocation import DirectSolution, solve_direct
 from .description import ArmParameters, write_urdf
 from .errors import ConvergenceWarning, InputError, ModelError, PinflexError
 from .path_problems import PathConstrained, PathTracking, PathWeights
@@ -34,6 +35,7 @@ __all__ = [
     "ArmParameters",
     "CircularArc",
     "ConvergenceWarning",
+    "DirectSolution",
     "EulerBernoulliBeam",
     "FlexibleArm",
     "FunctionPath",
@@ -62,6 +64,7 @@ __all__ = [
     "reproduce",
     "simulate",
     "solve",
+    "solve_direct",
     "sweep",
     "write_urdf",
 ]

@@ -30,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from .arm import FlexibleArm, bundled_model
+from .collocation import solve_direct
 from .description import ArmParameters, write_urdf
 from .errors import ConvergenceWarning, InputError, PinflexError
 from .problem_file import read_problem
@@ -205,8 +206,13 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     out = _folder(Path(args.out) if args.out else path.parent / path.stem)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)  # said below
+        guess = None
+        if args.direct:
+            direct = solve_direct(problem, 100)
+            print(direct.summary())
+            guess = direct if direct.converged else None
         solution = solve(problem, tol=args.tol, branches=not args.single_branch,
-                         progress=_progress(args.quiet))
+                         progress=_progress(args.quiet), guess=guess)
     npz = solution.save(out / path.stem)
     written = [npz, npz.with_suffix(".json"), *save_figures(solution, out)]
     if not args.no_html:
@@ -427,6 +433,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="solve from the goal's own inverse kinematics only (goal_angles, or the "
                           "one nearest the start) instead of one guess per elbow branch: faster, "
                           "but it may miss the cheapest optimum")
+    sol.add_argument("--direct", action="store_true",
+                     help="solve by direct collocation first (Hermite-Simpson on 100 intervals, "
+                          "IPOPT) and start Pontryagin's solver from that solution")
     sol.add_argument("--check", action="store_true",
                      help="read and check the file, print the problem it describes, and stop")
     sol.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")

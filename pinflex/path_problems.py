@@ -251,6 +251,10 @@ class PathConstrained(PathTracking):
     zeta at the goal's inverse kinematics.
     """
 
+    #: The goal's elbow branches miss the cheaper optima of the self-motion left by the path
+    #: (cases 5-7 of the paper: 16-29 % lower J); a direct solution finds them.
+    default_seed = "direct"
+
     def __init__(self, arm: FlexibleArm, path: TipPath, weights: PathWeights | None = None,
                  goal_angles: np.ndarray | None = None,
                  torque_limit: float | np.ndarray | None = None,

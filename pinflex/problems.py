@@ -173,6 +173,9 @@ class PointToPoint(OptimalControlProblem):
     """
 
     _weights_type = Weights
+    #: How :func:`pinflex.solve` seeds a cold start: "branches" (one guess per elbow branch of
+    #: the goal) or "direct" (a coarse direct-collocation solution, the branches as fallback).
+    default_seed = "branches"
 
     @staticmethod
     def _default_weights() -> Weights:

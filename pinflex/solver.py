@@ -37,10 +37,11 @@ import time
 import warnings
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .collocation import DirectSolution, solve_direct
 from .errors import ConvergenceWarning, InputError
 from .pmp import BVPResult, default_workers, rate_scale, solve_canonical
 from .problems import PointToPoint, Weights
@@ -54,13 +55,25 @@ Progress = Callable[[str], None]
 def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
           coarse_tol: float = 1e-2, max_nodes: int = 50000, coarse_max_nodes: int = 1000,
           workers: int | None = None, progress: Progress | None = None,
-          guess: Solution | None = None) -> Solution:
+          guess: Solution | DirectSolution | None = None, fallback: bool = True,
+          seed: str | None = None) -> Solution:
     """Solve ``problem`` by Pontryagin's principle; see the module docstring for the strategy.
 
-    ``guess``, a solution of a neighbouring problem (other weights, say) on the same arm,
-    warm-starts the coarse stage instead of the default guesses: its states, costates and
-    multipliers at the same fraction of the duration. If that coarse solve fails, the default
-    guesses are tried as usual (the diagnostics say so).
+    ``guess``, a solution of a neighbouring problem (other weights, say) on the same arm, or a
+    :class:`~pinflex.collocation.DirectSolution` of this one, warm-starts the coarse stage
+    instead of the default guesses: its states, costates (for a direct solution, estimated
+    from its multipliers) and multipliers at the same fraction of the duration. If that coarse
+    solve fails, the default guesses are tried as usual (the diagnostics say so).
+
+    ``seed``: how a cold start is seeded, by default the problem's ``default_seed``:
+    ``"branches"`` (one guess per elbow branch, see above) or ``"direct"`` (a direct
+    solution on 100 intervals at IPOPT tol 1e-6, the warm start from it; the branches if it
+    fails). The constrained path problem seeds from a direct solution: its goal's branches miss
+    the cheaper optima.
+
+    ``fallback``: when the default guesses fail (no branch converges, or the continuation to
+    the limits fails or stops short), solve the problem by direct collocation
+    (:func:`pinflex.solve_direct`, limits as hard bounds) and start again from that solution.
 
     ``coarse_max_nodes`` bounds the coarse stage's mesh: a coarse solve that needs more is
     diverging, and giving up early is what keeps a failed branch or continuation step cheap.
@@ -75,24 +88,46 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
         workers = default_workers()
     if not (isinstance(workers, int) and workers >= 1):
         raise InputError(f"workers must be a positive integer, got {workers!r}")
+    seed = problem.default_seed if seed is None else seed
+    if seed not in ("branches", "direct"):
+        raise InputError(f"seed must be 'branches' or 'direct', got {seed!r}")
     say = progress or (lambda message: None)
     start = time.perf_counter()
     limited = problem.torque_limit is not None or problem.speed_limit is not None
     base = problem.without_limits() if limited else problem
     trials, best, candidates = [], None, []
     nj = problem.arm.n_joints
-    if guess is not None:
-        warm = _warm_start(base, guess, coarse_tol, coarse_max_nodes)
-        cost = _cost(base, warm) if warm.success else None
-        final = warm.y[:nj, -1]
-        trials.append({"seed_branch": "warm start", "branch": base.branch_label(final),
-                       "converged": warm.success, "cost": cost,
-                       "final_joint_angles": final.tolist(), "continuation": [],
-                       "result": warm.describe()})
-        say("warm start: " + (f"J = {cost:.6g}" if warm.success
-                              else "failed; trying the default guesses"))
-        if warm.success:
-            best = (base, warm, cost)
+    if isinstance(guess, DirectSolution) and limited:
+        # a direct solution already holds the limits: start at them, not from the free problem
+        rescued, info = _start_at_limits(problem, guess, coarse_tol, coarse_max_nodes, say)
+        trials.append({"seed_branch": "direct warm start",
+                       "branch": problem.branch_label(rescued[1].y[:nj, -1]),
+                       "converged": rescued[1].success, **info})
+        if rescued[1].success:
+            return _finish(rescued[0], rescued[1], tol, coarse_tol, max_nodes, workers, say,
+                           {"branches": trials, "tol": tol, "coarse_tol": coarse_tol}, start)
+    elif guess is not None or seed == "direct":
+        label = "warm start"
+        if guess is None:
+            label, guess = "direct collocation", _direct_solution(base, 100, 1e-6)
+            say(f"seed: {guess.summary()}")
+        warm = (_warm_start(base, guess, coarse_tol, coarse_max_nodes) if guess.converged
+                else None) if isinstance(guess, DirectSolution) else _warm_start(
+                    base, guess, coarse_tol, coarse_max_nodes)
+        if warm is None:
+            trials.append({"seed_branch": label, "branch": "", "converged": False,
+                           "cost": None, "continuation": [], "result": guess.summary()})
+        else:
+            cost = _cost(base, warm) if warm.success else None
+            final = warm.y[:nj, -1]
+            trials.append({"seed_branch": label, "branch": base.branch_label(final),
+                           "converged": warm.success, "cost": cost,
+                           "final_joint_angles": final.tolist(), "continuation": [],
+                           "result": warm.describe()})
+            say(f"{label}: " + (f"J = {cost:.6g}" if warm.success
+                                else "failed; trying the default guesses"))
+            if warm.success:
+                best = (base, warm, cost)
     if best is None:
         # the seeds only when there is no warm start, or it failed
         candidates = base.branch_problems() if branches else [base]
@@ -114,29 +149,44 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
         if result.success and (best is None or cost < best[2]):
             best = (candidate, result, cost)
     diagnostics = {"branches": trials, "tol": tol, "coarse_tol": coarse_tol}
+    reason, failed = "", None
     if best is None:
-        diagnostics["seconds"] = time.perf_counter() - start
-        return _failure(base, _failed_result(trials), diagnostics,
-                        "no branch converged at the coarse tolerance")
-    candidate, coarse, _ = best
-    if limited:
+        reason, failed = "no branch converged at the coarse tolerance", _failed_result(trials)
+    else:
+        candidate, coarse, _ = best
+    if best is not None and limited:
         target = candidate.with_torque_limit(problem.torque_limit).with_speed_limit(
             problem.speed_limit)
         candidate, coarse, steps = _limit_continuation(target, coarse, coarse_tol,
                                                        coarse_max_nodes, say)
         diagnostics["limit_continuation"] = steps
+        short = _limits_short_of(candidate, target) if coarse.success else ""
         if not coarse.success:
-            diagnostics["seconds"] = time.perf_counter() - start
-            return _failure(candidate, coarse, diagnostics, "the continuation to the limits "
-                            "did not converge")
-        short = _limits_short_of(candidate, target)
-        if short:
+            reason, failed = "the continuation to the limits did not converge", coarse
+        elif short:
             # the walk stopped before the limits asked for: a solution of a looser problem
             # must not pass for one of this one
-            diagnostics["seconds"] = time.perf_counter() - start
-            return _failure(candidate, coarse, diagnostics, "the continuation stopped short "
-                            f"of the limits: {short}")
-    say(f"best: guess on branch {candidate.branch_label()}; refining to tol {tol:g}")
+            reason, failed = f"the continuation stopped short of the limits: {short}", coarse
+    if reason and fallback:
+        say(f"{reason}: falling back on direct collocation")
+        rescued, info = _direct_rescue(problem, base, coarse_tol, coarse_max_nodes, say)
+        diagnostics["direct_fallback"] = {"reason": reason, **info}
+        if rescued is not None:
+            candidate, coarse = rescued
+            reason = ""
+    if reason:
+        diagnostics["seconds"] = time.perf_counter() - start
+        return _failure(candidate if best is not None else base, failed, diagnostics, reason)
+    return _finish(candidate, coarse, tol, coarse_tol, max_nodes, workers, say, diagnostics,
+                   start)
+
+
+def _finish(candidate: PointToPoint, coarse: BVPResult, tol: float, coarse_tol: float,
+            max_nodes: int, workers: int, say: Progress, diagnostics: dict,
+            start: float) -> Solution:
+    """Refine a coarse solution to ``tol`` and wrap it (or the failure) in a Solution."""
+    say(f"best: branch {candidate.branch_label(coarse.y[:candidate.arm.n_joints, -1])}; "
+        f"refining to tol {tol:g}")
     fine, stages = _refine(candidate, coarse, tol, coarse_tol, max_nodes, workers, say)
     diagnostics["refinement"] = _stage(fine)
     diagnostics["refinement_stages"] = stages
@@ -147,15 +197,74 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
     return _solution(candidate, fine, True, diagnostics)
 
 
+def _direct_rescue(problem: PointToPoint, base: PointToPoint, tol: float, max_nodes: int,
+                   say: Progress) -> tuple[tuple[PointToPoint, BVPResult] | None, dict]:
+    """Direct collocation of ``problem`` (its limits as bounds) on 100 intervals, then the
+    coarse Pontryagin solve from it: ((problem solved, coarse result) or None, diagnostics)."""
+    direct = _direct_solution(problem, 100, 1e-8)
+    say(f"  {direct.summary()}")
+    info = {"direct": direct.summary()}
+    if not direct.converged:
+        return None, info
+    if base is problem:
+        result = _warm_start(problem, direct, tol, max_nodes)
+        info["result"] = result.describe()
+        return ((problem, result) if result.success else None), info
+    rescued, more = _start_at_limits(problem, direct, tol, max_nodes, say)
+    info.update(more)
+    return (rescued if rescued[1].success else None), info
+
+
+def _direct_solution(problem: PointToPoint, intervals: int, tol: float) -> DirectSolution:
+    """solve_direct, its ConvergenceWarning kept back: the caller reports the outcome."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        return solve_direct(problem, intervals, tol=tol)
+
+
+def _start_at_limits(problem: PointToPoint, direct: DirectSolution, tol: float, max_nodes: int,
+                     say: Progress) -> tuple[tuple[PointToPoint, BVPResult], dict]:
+    """The limited problem from a direct solution that holds its limits: the sharpening walk
+    of :func:`_limit_continuation` alone, from the smoothed saturation and the barrier's first
+    weight at the limits themselves."""
+    guess = _resampled(problem, direct)
+    mu0 = 0.01 * abs(direct.cost) / problem.duration / problem.arm.n_joints
+    candidate, result, steps = _limit_continuation(problem, guess, tol, max_nodes, say,
+                                                   barrier=mu0, at_limits=True)
+    short = _limits_short_of(candidate, problem) if result.success else ""
+    info = {"limit_continuation": steps}
+    if short:
+        result = replace(result, success=False,
+                         message=f"the continuation stopped short of the limits: {short}")
+    info["result"] = result.describe()
+    return (candidate, result), info
+
+
 # ---------------------------------------------------------------------------------------------
 
 
-def _warm_start(problem: PointToPoint, guess: Solution, tol: float,
+@dataclass(frozen=True)
+class _Guess:
+    """A guess for solve_bvp: mesh t (m,), y (2 n_x, m) states and costates, parameters."""
+
+    t: np.ndarray
+    y: np.ndarray
+    parameters: np.ndarray
+
+
+def _warm_start(problem: PointToPoint, guess: Solution | DirectSolution, tol: float,
                 max_nodes: int) -> BVPResult:
-    """The coarse solve from a neighbouring problem's solution, resampled on 201 instants at
-    the same fractions of the duration."""
-    if not isinstance(guess, Solution):
-        raise InputError(f"guess must be a pinflex.Solution, got {type(guess).__name__}")
+    """The coarse solve from a neighbouring problem's solution (:func:`_resampled`)."""
+    start = _resampled(problem, guess)
+    return _probed_solve(problem, start.t, start.y, start.parameters, tol, max_nodes)
+
+
+def _resampled(problem: PointToPoint, guess: Solution | DirectSolution) -> _Guess:
+    """A solution's states, costates and multipliers on 201 instants at the same fractions of
+    the duration."""
+    if not isinstance(guess, Solution | DirectSolution):
+        raise InputError("guess must be a pinflex.Solution or DirectSolution, got "
+                         f"{type(guess).__name__}")
     if guess.x.shape[1] != problem.n_state or guess.parameters.size != problem.n_parameters:
         raise InputError(f"guess has {guess.x.shape[1]} states and {guess.parameters.size} "
                          f"multipliers; this problem needs {problem.n_state} and "
@@ -164,7 +273,7 @@ def _warm_start(problem: PointToPoint, guess: Solution, tol: float,
     t = np.linspace(0.0, problem.duration, 201)
     y = np.array([np.interp(t / problem.duration, fraction, column)
                   for column in np.hstack([guess.x, guess.costate]).T])
-    return _probed_solve(problem, t, y, guess.parameters.copy(), tol, max_nodes)
+    return _Guess(t, y, guess.parameters.copy())
 
 
 def _coarse_solves(candidates: list[PointToPoint], tol: float, max_nodes: int, workers: int,
@@ -237,8 +346,9 @@ _WIDTHS = (0.1, 0.03, 0.01, 0.003, 0.001, 0.0)      # torque saturation width / 
 _BARRIERS = (1.0, 0.3, 0.1, 0.03, 0.01, 0.003)      # speed barrier weight / its first value
 
 
-def _limit_continuation(problem: PointToPoint, start: BVPResult, tol: float,
-                        max_nodes: int, say: Progress
+def _limit_continuation(problem: PointToPoint, start: BVPResult | _Guess, tol: float,
+                        max_nodes: int, say: Progress, barrier: float | None = None,
+                        at_limits: bool = False
                         ) -> tuple[PointToPoint, BVPResult, list[dict]]:
     """From the unconstrained solution to the problem's limits, in two walks, each step
     warm-started and retried half-way on failure:
@@ -251,13 +361,21 @@ def _limit_continuation(problem: PointToPoint, start: BVPResult, tol: float,
        1e6 times the barrier's first weight).
 
     If the last steps fail, the last converged one stands (its torques and speeds are still
-    within the limits) and the diagnostics say so."""
-    free = problem.without_limits()
-    torque_peak, speed_peak = _peaks(free, start)
+    within the limits) and the diagnostics say so.
+
+    ``at_limits``: ``start`` (a guess from a direct solution, say) already holds the limits;
+    only the sharpening walks, from the barrier weight ``barrier``."""
     torque_target, speed_target = problem.torque_limit, problem.speed_limit
-    torque_start = None if torque_target is None else np.maximum(torque_target, 1.1 * torque_peak)
-    speed_start = None if speed_target is None else np.maximum(speed_target, 1.1 * speed_peak)
-    mu0 = 0.01 * abs(_cost(free, start)) / problem.duration / problem.arm.n_joints
+    if at_limits:
+        torque_start, speed_start, mu0 = torque_target, speed_target, barrier
+    else:
+        free = problem.without_limits()
+        torque_peak, speed_peak = _peaks(free, start)
+        torque_start = None if torque_target is None else np.maximum(torque_target,
+                                                                     1.1 * torque_peak)
+        speed_start = None if speed_target is None else np.maximum(speed_target,
+                                                                   1.1 * speed_peak)
+        mu0 = 0.01 * abs(_cost(free, start)) / problem.duration / problem.arm.n_joints
 
     def walk(a: np.ndarray | None, b: np.ndarray | None, s: float) -> np.ndarray | None:
         return None if a is None else np.exp((1.0 - s) * np.log(a) + s * np.log(b))
@@ -277,6 +395,8 @@ def _limit_continuation(problem: PointToPoint, start: BVPResult, tol: float,
             speed, barrier=mu0 * level(_BARRIERS, k), penalty=1e6 * mu0)
 
     path = [(0.0, 0.0), (1.0, 0.0)] + [(1.0, float(k)) for k in range(1, len(_WIDTHS))]
+    if at_limits:
+        path = path[1:]
     current, current_problem, steps, done, reached, attempt = start, None, [], 0, None, start
     while done < len(path):
         trial = problem_at(*path[done])
@@ -294,7 +414,7 @@ def _limit_continuation(problem: PointToPoint, start: BVPResult, tol: float,
             say(f"  limits: walk {path[done - 1][0]:.2f}, sharpening {path[done - 1][1]:.2f} "
                 "converged")
             continue
-        if len(steps) > 40 or (reached is None and done > 0):
+        if len(steps) > 40 or (reached is None and (done > 0 or at_limits)):
             break
         (s0, k0), (s1, k1) = reached or (0.0, 0.0), path[done]
         if abs(s1 - s0) < 1e-3 and abs(k1 - k0) < 1e-2:

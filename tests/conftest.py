@@ -36,6 +36,12 @@ def any_arm(request: pytest.FixtureRequest) -> pinflex.FlexibleArm:
     return pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(request.param))
 
 
+@pytest.fixture(scope="session")
+def paper_solutions() -> dict[int, pinflex.Solution]:
+    """The paper's cases 1-4 solved from the default guess (slow: for the slow tests only)."""
+    return {k: pinflex.solve(pinflex.paper_case(k)) for k in (1, 2, 3, 4)}
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20171230)

@@ -337,7 +337,7 @@ def test_solve_not_converged_exits_1_and_writes_the_files(
         solved: tuple[Path, int, str, str]) -> None:
     good = pinflex.load_solution(solved[0] / "small")
 
-    def solve(problem, tol, branches, progress):
+    def solve(problem, tol, branches, progress, guess):
         bad = copy.copy(good)
         bad.converged = False
         bad.diagnostics = {"failure": "the refinement to tol did not converge: test"}
@@ -356,13 +356,27 @@ def test_solve_not_converged_exits_1_and_writes_the_files(
     assert not (tmp_path / "out" / "small.html").exists()
 
 
+def test_solve_direct_starts_from_a_direct_solution(capsys: pytest.CaptureFixture[str],
+                                                    tmp_path: Path) -> None:
+    path = small_problem(tmp_path)
+    status = main(["solve", str(path), "--tol", "1e-3", "--single-branch", "--direct",
+                   "--no-html", "-q"])
+    out, err = capsys.readouterr()
+    assert status == 0, err
+    lines = out.splitlines()
+    assert lines[1].startswith("direct collocation converged (Solve_Succeeded): J = 14.7")
+    assert lines[2].startswith("converged, branch ++: J = 14.6")
+    saved = pinflex.load_solution(tmp_path / "small" / "small")
+    assert [t["seed_branch"] for t in saved.diagnostics["branches"]] == ["warm start"]
+
+
 def test_solve_the_example_is_the_papers_case_4(capsys: pytest.CaptureFixture[str],
                                                  monkeypatch: pytest.MonkeyPatch,
                                                  tmp_path: Path) -> None:
     """``pinflex solve examples/case4.toml`` solves paper_case(4) (the solve itself is stopped)."""
     seen = []
 
-    def solve(problem, tol, branches, progress):
+    def solve(problem, tol, branches, progress, guess):
         seen.append((problem, tol, branches))
         raise pinflex.InputError("stopped by the test")
 

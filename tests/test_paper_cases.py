@@ -14,8 +14,8 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def cases() -> dict[int, pinflex.Solution]:
-    return {k: pinflex.solve(pinflex.paper_case(k)) for k in (1, 2, 3, 4)}
+def cases(paper_solutions) -> dict[int, pinflex.Solution]:
+    return paper_solutions
 
 
 def test_all_four_converge_from_the_default_guess(cases):

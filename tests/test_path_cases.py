@@ -41,11 +41,12 @@ def test_the_constrained_rigid_tip_stays_on_the_path(cases):
 
 
 def test_case_7_uses_the_least_torque(cases):
-    """In the elastic formulation of all four. In the constrained one only of 5-7: there the
-    four seeds of case 7 miss the local optimum case 8 lands in, on another part of the goal's
-    self-motion manifold, whose torque is lower still (docs/results.md)."""
+    """In the elastic formulation of all four. In the constrained one of 5-7, and no more than
+    case 8 to 1e-6: with the rigid tip on the path one degree of freedom is left, and cases 7
+    and 8 reach the same optimum family, whose torque efforts agree to 4e-7 (docs/results.md)."""
     efforts = {k: effort(s) for k, s in cases.items()}
     if isinstance(cases[7].problem, pinflex.PathConstrained):
+        assert efforts[7] <= efforts[8] * (1.0 + 1e-6)
         del efforts[8]
     assert min(efforts, key=efforts.get) == 7
 

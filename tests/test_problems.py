@@ -272,7 +272,7 @@ def test_a_limit_walk_that_stops_short_is_a_failure(one_mode_arm, monkeypatch):
     the looser problem it reached must not pass for a solution of this one."""
     import pinflex.solver as solver
 
-    def stuck(problem, start, tol, max_nodes, say):
+    def stuck(problem, start, tol, max_nodes, say, **options):
         looser = problem.with_torque_limit(2.0 * problem.torque_limit)
         return looser, start, [{"walk": 0.0, "converged": True}]
 
@@ -280,7 +280,7 @@ def test_a_limit_walk_that_stops_short_is_a_failure(one_mode_arm, monkeypatch):
     problem = PointToPoint(one_mode_arm, Tip(1.4, 0.0), GOAL, 3.0, Weights(50.0, 1.0, 50.0),
                            torque_limit=0.05)
     with pytest.warns(pinflex.ConvergenceWarning, match="stopped short of the limits"):
-        solution = pinflex.solve(problem, tol=1e-3, branches=False)
+        solution = pinflex.solve(problem, tol=1e-3, branches=False, fallback=False)
     assert not solution.converged
     assert "torque_limit [0.1, 0.1, 0.1] instead of [0.05, 0.05, 0.05]" in \
         solution.diagnostics["failure"]
