@@ -111,9 +111,8 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
         if guess is None:
             label, guess = "direct collocation", _direct_solution(base, 100, 1e-6)
             say(f"seed: {guess.summary()}")
-        warm = (_warm_start(base, guess, coarse_tol, coarse_max_nodes) if guess.converged
-                else None) if isinstance(guess, DirectSolution) else _warm_start(
-                    base, guess, coarse_tol, coarse_max_nodes)
+        usable = not isinstance(guess, DirectSolution) or guess.converged
+        warm = _warm_start(base, guess, coarse_tol, coarse_max_nodes) if usable else None
         if warm is None:
             trials.append({"seed_branch": label, "branch": "", "converged": False,
                            "cost": None, "continuation": [], "result": guess.summary()})

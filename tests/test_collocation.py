@@ -115,6 +115,8 @@ def test_constrained_direct_solution_holds_the_rigid_tip_on_the_path(one_mode_ar
      "positive distance"),
     (lambda p: pinflex.solve_direct(p, 10, tol=2.0), "tol"),
     (lambda p: HermiteSimpson("case 4", 10), "takes a pinflex problem"),
+    (lambda p: pinflex.solve(p, seed="random"), "seed must be"),
+    (lambda p: pinflex.solve(p, guess="direct"), "guess must be a pinflex.Solution"),
 ])
 def test_bad_direct_inputs_are_refused(one_mode_arm, call, match):
     problem = PointToPoint(one_mode_arm, Tip(1.4, 0.0), GOAL)
