@@ -44,6 +44,7 @@ import numpy as np
 from .errors import ConvergenceWarning, InputError
 from .path_problems import PathConstrained, PathTracking
 from .problems import PointToPoint
+from .solution import TrajectoryMeasures
 
 __all__ = ["DirectSolution", "HermiteSimpson", "solve_direct"]
 
@@ -239,11 +240,10 @@ class HermiteSimpson:
 
     def objective(self, z: np.ndarray) -> float:
         """J = sum_j w_j Omega(x_j, tau_j, t_j), Simpson's rule."""
-        values = self._values(z)
-        terms = self.cost_problem.cost_terms(values["x"], values["tau"], self.times)
-        return float(self.quadrature @ sum(terms.values()))
+        return sum(self.cost_terms(z).values())
 
     def cost_terms(self, z: np.ndarray) -> dict[str, float]:
+        """J split by the running cost's terms."""
         values = self._values(z)
         terms = self.cost_problem.cost_terms(values["x"], values["tau"], self.times)
         return {name: float(self.quadrature @ value) for name, value in terms.items()}
@@ -435,7 +435,7 @@ class HermiteSimpson:
 
 
 @dataclass
-class DirectSolution:
+class DirectSolution(TrajectoryMeasures):
     """A direct-collocation solution. Arrays at the 2K + 1 collocation points: t (P,) s,
     x (P, 2n), u (P, N) rad/s^2, tau (P, N) N m, delta (P,) m, costate (P, 2n) estimated from
     the multipliers; parameters: the tip ends' transversality multipliers (estimated). cost J
@@ -459,19 +459,6 @@ class DirectSolution:
     def delta(self) -> np.ndarray:
         arm = self.problem.arm
         return self.x[:, arm.n_joints:arm.nq].sum(axis=1)
-
-    @property
-    def max_deflection(self) -> float:
-        return float(np.max(np.abs(self.delta)))
-
-    @property
-    def max_torque(self) -> np.ndarray:
-        return np.max(np.abs(self.tau), axis=0)
-
-    @property
-    def max_speed(self) -> np.ndarray:
-        arm = self.problem.arm
-        return np.max(np.abs(self.x[:, arm.nq:arm.nq + arm.n_joints]), axis=0)
 
     def summary(self) -> str:
         d = self.diagnostics
@@ -514,7 +501,7 @@ def solve_direct(problem: PointToPoint, mesh: int | np.ndarray = 100, tol: float
     z, multipliers, stats = _ipopt(nlp, z0, tol, max_iterations, verbose)
     seconds = time.perf_counter() - start
     x, u = nlp.split(z)
-    tau = nlp.arm.acceleration_control_batch(x, u)[1]
+    tau = nlp._values(z)["tau"]
     costate, parameters = nlp.costate_estimate(z, multipliers)
     residual = nlp.constraints(z)
     violation = float(np.max(np.maximum(nlp.constraint_lower - residual,
@@ -525,9 +512,9 @@ def solve_direct(problem: PointToPoint, mesh: int | np.ndarray = 100, tol: float
                    "constraint_violation": violation, "tol": tol,
                    "evaluations": {name: int(stats.get(f"n_call_{name}", 0))
                                    for name in ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g")}}
+    terms = nlp.cost_terms(z)
     solution = DirectSolution(problem, nlp.times.copy(), x.copy(), u.copy(), tau, costate,
-                              parameters, nlp.objective(z), nlp.cost_terms(z), converged,
-                              diagnostics)
+                              parameters, sum(terms.values()), terms, converged, diagnostics)
     if not converged:
         warnings.warn(f"pinflex.solve_direct did not converge: {solution.summary()}",
                       ConvergenceWarning, stacklevel=2)

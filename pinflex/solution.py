@@ -25,8 +25,37 @@ FORMAT_VERSION = 1
 TRACKING_LIMIT_MM = 16.0
 
 
+class TrajectoryMeasures:
+    """Peaks of a trajectory with ``problem``, ``x`` (n_t, 2n), ``tau`` (n_t, N) and ``delta``
+    (n_t,): shared by :class:`Solution` and :class:`pinflex.DirectSolution`."""
+
+    @property
+    def dtheta(self) -> np.ndarray:
+        nq, nj = self.problem.arm.nq, self.problem.arm.n_joints
+        return self.x[:, nq:nq + nj]
+
+    @property
+    def theta(self) -> np.ndarray:
+        return self.x[:, : self.problem.arm.n_joints]
+
+    @property
+    def max_deflection(self) -> float:
+        """max |delta| (m)."""
+        return float(np.max(np.abs(self.delta)))
+
+    @property
+    def max_speed(self) -> np.ndarray:
+        """max |dtheta_i| (rad/s), (N,)."""
+        return np.max(np.abs(self.dtheta), axis=0)
+
+    @property
+    def max_torque(self) -> np.ndarray:
+        """max |tau_i| (N m), (N,)."""
+        return np.max(np.abs(self.tau), axis=0)
+
+
 @dataclass
-class Solution:
+class Solution(TrajectoryMeasures):
     """An optimal (or failed) trajectory of a :class:`~pinflex.problems.PointToPoint` problem.
 
     Arrays (n_t samples, N joints, M modes, n = N + M): t (n_t,) s; x (n_t, 2n) states
@@ -62,30 +91,6 @@ class Solution:
                            for name, values in problem.cost_terms(self.x, self.tau, self.t).items()}
 
     # ------------------------------------------------------------------ measures
-    @property
-    def dtheta(self) -> np.ndarray:
-        nq, nj = self.problem.arm.nq, self.problem.arm.n_joints
-        return self.x[:, nq:nq + nj]
-
-    @property
-    def theta(self) -> np.ndarray:
-        return self.x[:, : self.problem.arm.n_joints]
-
-    @property
-    def max_deflection(self) -> float:
-        """max |delta| (m)."""
-        return float(np.max(np.abs(self.delta)))
-
-    @property
-    def max_speed(self) -> np.ndarray:
-        """max |dtheta_i| (rad/s), (N,)."""
-        return np.max(np.abs(self.dtheta), axis=0)
-
-    @property
-    def max_torque(self) -> np.ndarray:
-        """max |tau_i| (N m), (N,)."""
-        return np.max(np.abs(self.tau), axis=0)
-
     @property
     def path_length(self) -> float:
         """Length of the rigid tip's path sigma(theta(t)) (m)."""

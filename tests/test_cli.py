@@ -306,15 +306,21 @@ def small_problem(folder: Path, text: str = SMALL_PROBLEM, name: str = "small.to
     return path
 
 
+def solve_captured(path: Path) -> tuple[int, str, str]:
+    """``pinflex solve PATH --tol 1e-3 --single-branch`` in a module-scoped fixture (where
+    capsys is not available): (status, out, err)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        status = main(["solve", str(path), "--tol", "1e-3", "--single-branch"])
+    return status, out.getvalue(), err.getvalue()
+
+
 @pytest.fixture(scope="module")
 def solved(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, str, str]:
     """``pinflex solve small.toml --tol 1e-3 --single-branch``, the case-4 file on a 1-mode arm,
     with the default output folder: (folder, status, out, err)."""
     path = small_problem(tmp_path_factory.mktemp("solve"))
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        status = main(["solve", str(path), "--tol", "1e-3", "--single-branch"])
-    return path.parent / "small", status, out.getvalue(), err.getvalue()
+    return (path.parent / "small", *solve_captured(path))
 
 
 def test_solve_writes_solution_figures_and_animation(solved: tuple[Path, int, str, str]) -> None:
@@ -439,10 +445,7 @@ def solved_path(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, st
     (a few seconds): (folder, status, out, err)."""
     path = small_problem(tmp_path_factory.mktemp("solve_path"),
                          PATH_EXAMPLE.read_text().replace("n_modes = 2", "n_modes = 1"), "path.toml")
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        status = main(["solve", str(path), "--tol", "1e-3", "--single-branch"])
-    return path.parent / "path", status, out.getvalue(), err.getvalue()
+    return (path.parent / "path", *solve_captured(path))
 
 
 def test_solve_a_path_problem(solved_path: tuple[Path, int, str, str]) -> None:

@@ -140,9 +140,15 @@ def test_not_utf8(tmp_path: Path) -> None:
      "unknown kind 'circle' (supported: point_to_point, path)"),
 ])
 def test_bad_values_name_the_key(tmp_path: Path, change: tuple[str, str], message: str) -> None:
+    assert_error_of_changed(tmp_path, SMALL, change, message)
+
+
+def assert_error_of_changed(tmp_path: Path, text: str, change: tuple[str, str],
+                            message: str) -> None:
+    """The file ``text`` with change = (old, new) made once is refused with ``message``."""
     old, new = change
-    assert old in SMALL
-    path = write(tmp_path, SMALL.replace(old, new, 1))
+    assert old in text
+    path = write(tmp_path, text.replace(old, new, 1))
     assert error_of(path).startswith(f"{path}: {message}")
 
 
@@ -378,10 +384,7 @@ def test_samples_duration_must_be_the_last_time(tmp_path: Path) -> None:
     (("w_tau = 2.0", "w_tau = 0.0"), "w_tau must be > 0"),
 ])
 def test_bad_path_files_name_the_key(tmp_path: Path, change: tuple[str, str], message: str) -> None:
-    old, new = change
-    assert old in PATH
-    path = write(tmp_path, PATH.replace(old, new, 1))
-    assert error_of(path).startswith(f"{path}: {message}")
+    assert_error_of_changed(tmp_path, PATH, change, message)
 
 
 def test_a_singular_start_says_what_to_write(tmp_path: Path) -> None:
