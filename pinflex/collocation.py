@@ -283,14 +283,20 @@ class HermiteSimpson:
             row += 2
         if self.constrained:
             path = multipliers[self._path_rows:self._torque_rows].reshape(-1, 2)
-            for point in range(1, self.n_points):
-                zeta = self.arm.tip_jacobian(x[point, :nj], self._data)
-                gradient[point, :nj] += zeta.T @ path[point - 1]
+            zeta = self._path_tip(x)["jacobian"]
+            gradient[1:, :nj] += np.einsum("kij,ki->kj", zeta, path)
         if self.tracking_limit is not None:
             error, jacobian = self.problem.tracking_error(x, self.times)
             weight = multipliers[self._tracking_rows:] / self.tracking_limit**2
             gradient[:, :nq] += 2.0 * weight[:, None] * np.einsum("ki,kij->kj", error, jacobian)
         return gradient
+
+    def _path_tip(self, x: np.ndarray) -> dict[str, np.ndarray]:
+        """The rigid tip's position (P - 1, 2) and Jacobian zeta (P - 1, 2, N) at the points
+        after the first, where the constrained path problem holds it on the path."""
+        theta = x[1:, :self.nu]
+        still = np.zeros_like(theta)
+        return self.arm.rigid_tip_motion_batch(theta, still, still, self._data)
 
     def _modal_price(self, multipliers: np.ndarray) -> np.ndarray:
         """The defect rows' multipliers on R1(w_j), summed over the rows at each point (P, M):
@@ -341,9 +347,7 @@ class HermiteSimpson:
         for point, position in self.tip_ends:
             rows.append(self.arm.rigid_tip(x[point, :nj], self._data) - position)
         if self.constrained:
-            theta = x[1:, :nj]
-            still = np.zeros_like(theta)
-            tip = self.arm.rigid_tip_motion_batch(theta, still, still, self._data)["position"]
+            tip = self._path_tip(x)["position"]
             rows.append((tip - self.problem.desired_tip(self.times[1:])).ravel())
         if self.torque_limit is not None:
             rows.append((values["tau"] / self.torque_limit).ravel())
@@ -379,8 +383,7 @@ class HermiteSimpson:
         for point, _ in self.tip_ends:
             values.append(arm.tip_jacobian(x[point, :nj], self._data).ravel())
         if self.constrained:
-            for point in range(1, p):
-                values.append(arm.tip_jacobian(x[point, :nj], self._data).ravel())
+            values.append(self._path_tip(x)["jacobian"].ravel())
         if self.torque_limit is not None:
             values.append((np.concatenate([d.tau_dx, d.tau_du], axis=2)
                            / self.torque_limit[:, None]).ravel())
@@ -539,6 +542,10 @@ def _ipopt(nlp: HermiteSimpson, z0: np.ndarray, tol: float, max_iterations: int,
     options = {"hess_lag": hessian, "ipopt.tol": tol, "ipopt.max_iter": max_iterations,
                "ipopt.print_level": 5 if verbose else 0, "ipopt.sb": "yes",
                "print_time": verbose, "ipopt.mu_strategy": "adaptive",
+               # the path rows (metres) beside the defects make the KKT matrix badly scaled:
+               # with MUMPS's default pivot tolerance (1e-6) its steps on the constrained path
+               # problem lost accuracy until IPOPT stopped ("error in step computation")
+               "ipopt.mumps_pivtol": 1e-4,
                # J of the paper's cases spans 1e-3..30: scaled to order one at the guess, so
                # that IPOPT's Hessian regularisation is not large against the cost's curvature
                "ipopt.obj_scaling_factor": 1.0 / max(nlp.objective(z0), 1e-12)}

@@ -251,9 +251,11 @@ class PathConstrained(PathTracking):
     zeta at the goal's inverse kinematics.
     """
 
-    #: The goal's elbow branches miss the cheaper optima of the self-motion left by the path
-    #: (cases 5-7 of the paper: 16-29 % lower J); a direct solution finds them.
-    default_seed = "direct"
+    #: Seeded (as every problem) from a direct solution, here from its own guess only: its
+    #: direct solves are dear (tens of IPOPT iterations), and that one finds the cheapest
+    #: optimum of cases 5-8, which Pontryagin's solves from the goal's elbow branches miss
+    #: (their J is 21-41 % higher in cases 5-7).
+    direct_seed_branches = False
 
     def __init__(self, arm: FlexibleArm, path: TipPath, weights: PathWeights | None = None,
                  goal_angles: np.ndarray | None = None,

@@ -110,18 +110,22 @@ class CanonicalSystem:
     """
 
     def __init__(self, problem: OptimalControlProblem, scale: np.ndarray | None = None,
-                 relative_step: float = 1e-7, workers: int = 1) -> None:
+                 relative_step: float = 1e-7, workers: int = 1,
+                 jacobian_stride: int | None = None) -> None:
         self.problem = problem
         self.n = 2 * problem.n_state
         self.scale = np.ones(self.n) if scale is None else np.asarray(scale, dtype=float)
         self.relative_step = relative_step
         self.counts = EvaluationCounts()
         self.workers = workers
+        self.jacobian_stride = jacobian_stride
+        self._node_jacobian: tuple[np.ndarray, np.ndarray] | None = None
         self._pool: Executor | None = None
 
-    # The mesh is split among processes only when it is this large: below, the transfer of the
-    # arrays costs more than the evaluation.
-    PARALLEL_NODES = 1500
+    # The mesh is split among processes only when a call evaluates the problem at this many
+    # points (nodes times evaluations per node: a Jacobian makes about 15 per node): below, the
+    # transfer of the arrays costs more than the evaluation.
+    PARALLEL_EVALUATIONS = 1500
 
     def _rhs(self, z: np.ndarray, t: np.ndarray) -> np.ndarray:
         nx = self.problem.n_state
@@ -129,11 +133,13 @@ class CanonicalSystem:
         _, f, h_x, _ = self.problem.canonical(y[:nx].T, y[nx:].T, t)
         return np.vstack([f.T, -h_x.T]) / self.scale[:, None]
 
-    def _split(self, method: str, z: np.ndarray, t: np.ndarray) -> np.ndarray:
+    def _split(self, method: str, z: np.ndarray, t: np.ndarray, per_node: int = 1) -> np.ndarray:
         """``method`` over the columns (nodes) of z at times t, shared among ``workers``
-        processes: this one takes the first part while the others take theirs."""
+        processes when it makes ``per_node`` evaluations of the problem per node: this one
+        takes the first part while the others take theirs."""
         m = z.shape[1]
-        if self.workers <= 1 or m < self.PARALLEL_NODES or not self._start_pool():
+        if (self.workers <= 1 or m * per_node < self.PARALLEL_EVALUATIONS
+                or not self._start_pool()):
             return getattr(self, method)(z, t)
         bounds = np.linspace(0, m, self.workers + 1).astype(int)
         futures = [self._pool.submit(_evaluate_in_worker, method, z[:, a:b], t[a:b])
@@ -173,18 +179,53 @@ class CanonicalSystem:
 
     def fun_jac(self, t: np.ndarray, y: np.ndarray, p: np.ndarray | None = None):
         """d rhs / dy, (n, n, m): forward differences, all perturbations in one batched call;
-        the costate columns exactly instead when the problem has ``costate_jacobian``."""
+        the costate columns exactly instead when the problem has ``costate_jacobian``.
+
+        With ``jacobian_stride`` s, only every s-th node (and the last) is evaluated and the
+        nodes between are interpolated linearly in t; and when solve_bvp then asks for the
+        interval midpoints of the same mesh, as it does next, they are the mean of their two
+        nodes. That is an inexact Newton method: solve_bvp still tests the true residuals, so
+        the solution is the same, and a Newton step may need another iteration (on a mesh
+        fine enough for tol 1e-6, the interpolation error of the Jacobian is of order
+        (omega h)^2 / 8 ~ 1e-3 for the fastest mode omega).
+        """
         start = time.perf_counter()
         n, m = y.shape
-        jacobian = self._split("_jacobian", y, _times(t, y))
         exact = self.problem.costate_jacobian
         columns = n // 2 if exact is not None else n
+        if self.jacobian_stride and t is not None and m > 1:
+            jacobian, evaluated = self._strided_jacobian(np.asarray(t, dtype=float), y,
+                                                         columns + 1)
+        else:
+            jacobian = self._split("_jacobian", y, _times(t, y), per_node=columns + 1)
+            evaluated = m
         self.counts.jacobian += 1
-        self.counts.jacobian_nodes += m * (columns + 1)
+        self.counts.jacobian_nodes += evaluated * (columns + 1)
         self.counts.seconds_jacobian += time.perf_counter() - start
         if self.problem.n_parameters:
             return jacobian, np.zeros((n, self.problem.n_parameters, m))
         return jacobian
+
+    def _strided_jacobian(self, t: np.ndarray, y: np.ndarray, per_node: int
+                          ) -> tuple[np.ndarray, int]:
+        """The Jacobian at every ``jacobian_stride``-th node, interpolated between, or at the
+        midpoints of the last mesh from its nodes: (jacobian (n, n, m), nodes evaluated)."""
+        last = self._node_jacobian
+        self._node_jacobian = None
+        if last is not None:
+            nodes, node_jacobian = last
+            if t.size == nodes.size - 1 and np.array_equal(t, nodes[:-1] + 0.5 * np.diff(nodes)):
+                return 0.5 * (node_jacobian[..., :-1] + node_jacobian[..., 1:]), 0
+        m = t.size
+        picked = np.unique(np.concatenate([np.arange(0, m, self.jacobian_stride), [m - 1]]))
+        jacobian = self._split("_jacobian", y[:, picked], t[picked], per_node=per_node)
+        if picked.size < m:
+            right = np.clip(np.searchsorted(picked, np.arange(m)), 1, picked.size - 1)
+            left = right - 1
+            weight = (t - t[picked[left]]) / (t[picked[right]] - t[picked[left]])
+            jacobian = jacobian[..., left] * (1.0 - weight) + jacobian[..., right] * weight
+        self._node_jacobian = (t.copy(), jacobian)
+        return jacobian, picked.size
 
     def _jacobian(self, y: np.ndarray, t: np.ndarray) -> np.ndarray:
         n, m = y.shape
@@ -308,14 +349,15 @@ class BVPResult:
 def solve_canonical(problem: OptimalControlProblem, t: np.ndarray, y: np.ndarray,
                     parameters: np.ndarray | None = None, tol: float = 1e-6,
                     max_nodes: int = 20000, bc_tol: float | None = None,
-                    scale: np.ndarray | None = None, workers: int = 1) -> BVPResult:
+                    scale: np.ndarray | None = None, workers: int = 1,
+                    jacobian_stride: int | None = None) -> BVPResult:
     """Solve the canonical BVP of ``problem`` from the guess y (2 n_x, m) on the mesh t (m,).
 
     ``scale`` (2 n_x,) is the size of each component's rate (see :class:`CanonicalSystem`);
     :func:`rate_scale` estimates it from an earlier solution. ``workers`` > 1 shares the
     evaluations on large meshes among that many processes. The result is in y, unscaled.
     """
-    system = CanonicalSystem(problem, scale, workers=workers)
+    system = CanonicalSystem(problem, scale, workers=workers, jacobian_stride=jacobian_stride)
     s = system.scale[:, None]
     p = None if not problem.n_parameters else np.asarray(parameters, dtype=float)
     start = time.perf_counter()

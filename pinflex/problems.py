@@ -173,9 +173,13 @@ class PointToPoint(OptimalControlProblem):
     """
 
     _weights_type = Weights
-    #: How :func:`pinflex.solve` seeds a cold start: "branches" (one guess per elbow branch of
-    #: the goal) or "direct" (a coarse direct-collocation solution, the branches as fallback).
-    default_seed = "branches"
+    #: How :func:`pinflex.solve` seeds a cold start: "direct" (coarse direct-collocation
+    #: solutions, the cheapest kept; Pontryagin's coarse solves from the branch guesses as
+    #: fallback) or "branches" (those coarse solves straight away).
+    default_seed = "direct"
+    #: Whether the "direct" seed solves from every branch's guess (and keeps the cheapest) or
+    #: from the problem's own only.
+    direct_seed_branches = True
 
     @staticmethod
     def _default_weights() -> Weights:

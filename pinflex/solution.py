@@ -76,16 +76,17 @@ class Solution(TrajectoryMeasures):
 
     def __post_init__(self) -> None:
         problem = self.problem
-        u, _, _, running = problem.canonical(self.x, self.costate, self.t)
+        u, f, _, running = problem.canonical(self.x, self.costate, self.t)
         arm = problem.arm
         nj = arm.n_joints
         self.u = u
         _, self.tau = arm.acceleration_control_batch(self.x, u)
         self.delta = self.x[:, nj:arm.nq].sum(axis=1)
-        self.hamiltonian = problem.hamiltonian(self.x, self.costate, self.t)
+        self.hamiltonian = running + np.sum(self.costate * f, axis=1)      # H = Omega + lambda^T f
         data = arm.create_data()
-        self.rigid_tip = np.array([arm.rigid_tip(xk[:nj], data) for xk in self.x])
-        self.elastic_tip = np.array([arm.elastic_tip(xk[:arm.nq], data) for xk in self.x])
+        q = self.x[:, :arm.nq]
+        self.elastic_tip = arm.elastic_tip_batch(q, data)[0]
+        self.rigid_tip = arm.elastic_tip_batch(np.hstack([q[:, :nj], 0.0 * q[:, nj:]]), data)[0]
         self.cost = float(simpson(running, x=self.t))
         self.cost_terms = {name: float(simpson(values, x=self.t))
                            for name, values in problem.cost_terms(self.x, self.tau, self.t).items()}

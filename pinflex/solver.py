@@ -2,28 +2,36 @@
 
 The strategy, all automatic:
 
-1. **Branches.** At a redundant tip goal the joint angles are free on the goal's self-motion
-   manifold, and different starting points on it lead to different local optima. pinflex seeds
-   one initial guess per elbow sign pattern of the goal's inverse kinematics (plus the solution
-   nearest the start), solves each at a coarse tolerance and keeps the cheapest; the solution
-   says which branch it is (signs of theta_2..theta_N at the goal). Pass ``branches=False`` to
-   keep the problem's own (``goal_angles``) branch. The seeds' coarse solves run side by side
-   in ``workers`` processes. ``guess=`` (a neighbouring problem's solution) replaces the seeds
-   by a warm start, and the seeds are the fallback if it fails.
-2. **Coarse solve with continuation.** From the default guess (the problem's own: quintic joint
-   interpolation, or the rigid tip on the path; no deflection, zero costates), solve_bvp at
-   ``coarse_tol``, after a probe at 10 coarse_tol on a third of the nodes, so that a seed going
-   nowhere fails cheaply. If that fails, homotopy in the weights: solve with the large weights
-   capped at 100 w_tau, then walk them geometrically to their targets, each step warm-started
-   from the last, halving the step on failure.
+1. **Seeds.** At a redundant tip goal the joint angles are free on the goal's self-motion
+   manifold, and different starting points on it lead to different local optima. pinflex
+   seeds one initial guess per elbow sign pattern of the goal's inverse kinematics (plus the
+   solution nearest the start) and keeps the cheapest; the solution says which branch it is
+   (signs of theta_2..theta_N at the goal). By default (``seed="direct"``) each guess is first
+   solved by direct collocation (:func:`pinflex.solve_direct`, 100 intervals), whose basin of
+   convergence is wide, and Pontryagin's solver starts from the cheapest direct solution, its
+   costates estimated from the NLP's multipliers; ``seed="branches"`` solves each guess by
+   Pontryagin's coarse solve of step 2 instead, and is the fallback when no direct solution
+   converges. Pass ``branches=False`` to keep the problem's own (``goal_angles``) branch. The
+   seeds run side by side in ``workers`` processes. ``guess=`` (a neighbouring problem's
+   solution) replaces the seeds by a warm start, and the seeds are the fallback if it fails.
+2. **Coarse solve with continuation.** From a direct seed, solve_bvp at ``coarse_tol`` in
+   variables scaled by the seed's sizes. From a default guess (quintic joint interpolation, or
+   the rigid tip on the path; no deflection, zero costates), solve_bvp at ``coarse_tol``,
+   after a probe at 10 coarse_tol on a third of the nodes, so that a seed going nowhere fails
+   cheaply. If that fails, homotopy in the weights: solve with the large weights capped at
+   100 w_tau, then walk them geometrically to their targets, each step warm-started from the
+   last, halving the step on failure.
 3. **Limits.** With a torque or speed limit, steps 1-2 solve the problem without them, and a
    continuation walks the limits down from the unconstrained peaks, then sharpens them (the
    saturation's smoothing to zero, the speed barrier's weight down); see
    :func:`_limit_continuation`.
 4. **Refinement.** From the coarse solution, solve again at ``tol`` in variables scaled by each
    component's size (:func:`pinflex.pmp.rate_scale`), which holds every component to the same
-   relative accuracy, on a mesh predicted from an intermediate solve's residuals
-   (:func:`_refine`), so that solve_bvp does not have to find it by repeated halving.
+   relative accuracy, on meshes predicted from the previous solve's residuals (:func:`_refine`),
+   so that solve_bvp does not have to find them by repeated halving. Solves from a close
+   guess (a direct seed, a coarser solve) evaluate the Jacobian at every 4th node only and
+   interpolate between (an inexact Newton method: the residuals that decide convergence are
+   the true ones).
 
 A solve that does not converge returns a :class:`Solution` with ``converged = False`` and the
 diagnostics (solve_bvp's message, the largest residual and where, the continuation step reached),
@@ -65,11 +73,12 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
     from its multipliers) and multipliers at the same fraction of the duration. If that coarse
     solve fails, the default guesses are tried as usual (the diagnostics say so).
 
-    ``seed``: how a cold start is seeded, by default the problem's ``default_seed``:
-    ``"branches"`` (one guess per elbow branch, see above) or ``"direct"`` (a direct
-    solution on 100 intervals at IPOPT tol 1e-6, the warm start from it; the branches if it
-    fails). The constrained path problem seeds from a direct solution: its goal's branches miss
-    the cheaper optima.
+    ``seed``: how a cold start is seeded, by default the problem's ``default_seed``, "direct":
+    direct solutions on 100 intervals at IPOPT tol 1e-6 from each branch's guess (from the
+    problem's own guess only where the problem's ``direct_seed_branches`` is False, as for the
+    constrained path problem, whose direct solves are dear), the warm start from the cheapest;
+    Pontryagin's coarse solves from the branch guesses if none converges. ``"branches"``: those
+    coarse solves straight away.
 
     ``fallback``: when the default guesses fail (no branch converges, or the continuation to
     the limits fails or stops short), solve the problem by direct collocation
@@ -109,8 +118,10 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
     elif guess is not None or seed == "direct":
         label = "warm start"
         if guess is None:
-            label, guess = "direct collocation", _direct_solution(base, 100, 1e-6)
-            say(f"seed: {guess.summary()}")
+            guess, seeds = _direct_seed(base, branches and problem.direct_seed_branches,
+                                        workers, say)
+            trials.extend(seeds)
+            label = f"direct collocation ({base.branch_label(guess.x[-1, :nj])})"
         usable = not isinstance(guess, DirectSolution) or guess.converged
         warm = _warm_start(base, guess, coarse_tol, coarse_max_nodes) if usable else None
         if warm is None:
@@ -214,6 +225,40 @@ def _direct_rescue(problem: PointToPoint, base: PointToPoint, tol: float, max_no
     return (rescued if rescued[1].success else None), info
 
 
+SEED_INTERVALS = 100
+
+
+def _direct_seed(problem: PointToPoint, branches: bool, workers: int, say: Progress
+                 ) -> tuple[DirectSolution, list[dict]]:
+    """The cheapest direct solution (100 intervals, IPOPT tol 1e-6) from the problem's guess
+    and, with ``branches``, from each other branch's (side by side in ``workers`` processes);
+    (that solution, one trial record per seed). With none converged, the first is returned."""
+    candidates = problem.branch_problems() if branches else [problem]
+    seeds = _in_processes(_direct_solution, [(c, SEED_INTERVALS, 1e-6) for c in candidates],
+                          workers)
+    nj, trials = problem.arm.n_joints, []
+    for candidate, seed in zip(candidates, seeds):
+        label = problem.branch_label(seed.x[-1, :nj])
+        trials.append({"seed_branch": f"direct from {candidate.branch_label()}", "branch": label,
+                       "converged": seed.converged, "cost": seed.cost if seed.converged else None,
+                       "final_joint_angles": seed.x[-1, :nj].tolist(), "continuation": [],
+                       "result": seed.summary()})
+        say(f"seed from branch {candidate.branch_label()}: {seed.summary()}, ends on {label}")
+    converged = [seed for seed in seeds if seed.converged]
+    return (min(converged, key=lambda seed: seed.cost) if converged else seeds[0]), trials
+
+
+def _in_processes(function: Callable, arguments: list[tuple], workers: int) -> list:
+    """[function(*a) for a in arguments], shared among ``workers`` processes forked from this
+    one when there are several calls (serially where fork is unavailable)."""
+    if workers <= 1 or len(arguments) <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        return [function(*a) for a in arguments]
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(min(workers, len(arguments)), context) as pool:
+        futures = [pool.submit(function, *a) for a in arguments]
+        return [future.result() for future in futures]
+
+
 def _direct_solution(problem: PointToPoint, intervals: int, tol: float) -> DirectSolution:
     """solve_direct, its ConvergenceWarning kept back: the caller reports the outcome."""
     with warnings.catch_warnings():
@@ -253,8 +298,13 @@ class _Guess:
 
 def _warm_start(problem: PointToPoint, guess: Solution | DirectSolution, tol: float,
                 max_nodes: int) -> BVPResult:
-    """The coarse solve from a neighbouring problem's solution (:func:`_resampled`)."""
+    """The coarse solve from a neighbouring problem's solution (:func:`_resampled`), or from a
+    direct solution of this one: that is close already, so it is solved at once in variables
+    scaled by its sizes (:func:`pinflex.pmp.rate_scale`), without the probe."""
     start = _resampled(problem, guess)
+    if isinstance(guess, DirectSolution):
+        return _solve_from_close(problem, start.t, start.y, start.parameters, tol, max_nodes,
+                                 rate_scale(problem, start.t, start.y))
     return _probed_solve(problem, start.t, start.y, start.parameters, tol, max_nodes)
 
 
@@ -277,15 +327,11 @@ def _resampled(problem: PointToPoint, guess: Solution | DirectSolution) -> _Gues
 
 def _coarse_solves(candidates: list[PointToPoint], tol: float, max_nodes: int, workers: int,
                    say: Progress) -> list[tuple[BVPResult, list[dict]]]:
-    """:func:`_coarse_solve` for each candidate, shared among ``workers`` processes forked
-    from this one when there are several (each then reports only when it is done)."""
-    if workers <= 1 or len(candidates) <= 1 or "fork" not in multiprocessing.get_all_start_methods():
-        return [_coarse_solve(candidate, tol, max_nodes, say) for candidate in candidates]
-    context = multiprocessing.get_context("fork")
-    with ProcessPoolExecutor(min(workers, len(candidates)), context) as pool:
-        futures = [pool.submit(_coarse_solve, candidate, tol, max_nodes, None)
-                   for candidate in candidates]
-        return [future.result() for future in futures]
+    """:func:`_coarse_solve` for each candidate, shared among ``workers`` processes (each then
+    reports only when it is done)."""
+    shared = workers > 1 and len(candidates) > 1
+    return _in_processes(_coarse_solve, [(candidate, tol, max_nodes, None if shared else say)
+                                         for candidate in candidates], workers)
 
 
 def _coarse_solve(problem: PointToPoint, tol: float, max_nodes: int,
@@ -429,30 +475,55 @@ def _refine(problem: PointToPoint, coarse: BVPResult, tol: float, coarse_tol: fl
     """From the coarse solution to ``tol`` in variables scaled by each component's size.
 
     solve_bvp left to itself refines a mesh by halving the intervals that fail, one Newton
-    solve per round: from 1e-2 to 1e-6 that is five rounds on ever larger meshes. Instead, an
-    intermediate solve at 0.1 coarse_tol gives residuals in the asymptotic regime, where the
-    collocation residual falls as h^3, and the mesh that meets ``tol`` is predicted from them
-    (:func:`predicted_mesh`); the last solve then usually needs a single round.
+    solve per round: from 1e-2 to 1e-6 that is five rounds on ever larger meshes. Instead, the
+    mesh that meets a tolerance is predicted from the last solve's residuals, which fall as
+    h^3 (:func:`predicted_mesh`): first for an intermediate 0.1 coarse_tol, whose residuals
+    are in the asymptotic regime, then for ``tol``; each solve then usually needs a single
+    round. Both start from a close guess, so their Newton iterations make do with the
+    Jacobian at every :data:`CLOSE_GUESS_JACOBIAN_STRIDE`-th node (see
+    :class:`pinflex.pmp.CanonicalSystem`); one that fails so is repeated with the full one.
     """
     scale = rate_scale(problem, coarse.t, coarse.y)
     current, stages = coarse, []
     middle = 0.1 * coarse_tol
     if tol < middle:
-        current = solve_canonical(problem, coarse.t, coarse.y, coarse.parameters, tol=middle,
-                                  max_nodes=max_nodes, scale=scale, workers=workers)
+        current = _refined_solve(problem, coarse, middle, max_nodes, scale, workers)
         stages.append(_stage(current))
         say(f"  refinement at tol {middle:g}: {current.describe()}")
         if not current.success:
             current = coarse
-    t = current.t
-    if current is not coarse:
-        mesh = predicted_mesh(current.t, current.residuals, tol)
-        if mesh.size <= max_nodes:
-            t = mesh
-    fine = solve_canonical(problem, t, current.interpolant(t), current.parameters, tol=tol,
-                           max_nodes=max_nodes, scale=scale, workers=workers)
+    fine = _refined_solve(problem, current, tol, max_nodes, scale, workers,
+                          predict=current is not coarse)
     stages.append(_stage(fine))
     return fine, stages
+
+
+#: From a close guess (a direct solution, a coarser solve), solve_bvp's Newton iterations
+#: evaluate the Jacobian at every 4th node only.
+CLOSE_GUESS_JACOBIAN_STRIDE = 4
+
+
+def _refined_solve(problem: PointToPoint, start: BVPResult, tol: float, max_nodes: int,
+                   scale: np.ndarray, workers: int, predict: bool = True) -> BVPResult:
+    """solve_bvp at ``tol`` from ``start`` on the mesh predicted from its residuals (on its
+    own mesh without ``predict``, or where the prediction exceeds max_nodes)."""
+    t = predicted_mesh(start.t, start.residuals, tol) if predict else start.t
+    t = t if t.size <= max_nodes else start.t
+    return _solve_from_close(problem, t, start.interpolant(t), start.parameters, tol, max_nodes,
+                             scale, workers)
+
+
+def _solve_from_close(problem: PointToPoint, t: np.ndarray, y: np.ndarray, p: np.ndarray,
+                      tol: float, max_nodes: int, scale: np.ndarray, workers: int = 1
+                      ) -> BVPResult:
+    """solve_bvp from a close guess with the strided Jacobian
+    (:data:`CLOSE_GUESS_JACOBIAN_STRIDE`), and with the full one if that fails."""
+    for stride in (CLOSE_GUESS_JACOBIAN_STRIDE, None):
+        result = solve_canonical(problem, t, y, p, tol=tol, max_nodes=max_nodes, scale=scale,
+                                 workers=workers, jacobian_stride=stride)
+        if result.success:
+            break
+    return result
 
 
 def predicted_mesh(t: np.ndarray, residuals: np.ndarray, tol: float, order: float = 3.0,

@@ -258,8 +258,7 @@ def test_reproduce_progress_names_the_case_the_step_and_the_time(
     err = reproduced[3]
     lines = err.splitlines()
     assert all(line.startswith("case 4 [") or line.startswith("all done in ") for line in lines), err
-    assert any("coarse solve" in line and "(tol 0.01)" in line and "branch" in line
-               for line in lines)
+    assert any("seed from branch" in line and "direct collocation" in line for line in lines)
     assert any("refining to tol 0.001" in line for line in lines)
     assert re.search(r"^case 4 \[ *\d+\.\d s\] converged; solve \d+\.\d s, files \d+\.\d s$", err,
                      re.MULTILINE)
@@ -335,7 +334,7 @@ def test_solve_writes_solution_figures_and_animation(solved: tuple[Path, int, st
     assert lines[2] == f"wrote {len(names)} files to {folder}: " + ", ".join(names)
     saved = pinflex.load_solution(folder / "small")
     assert saved.converged and saved.problem.arm.n_modes == 1
-    assert "coarse solve" in err and "branch ++" in err and "branch +-" not in err   # one branch
+    assert "seed from branch ++" in err and "branch +-" not in err   # one branch
 
 
 def test_solve_not_converged_exits_1_and_writes_the_files(

@@ -120,7 +120,7 @@ def test_failure_is_reported_with_diagnostics():
 def test_evaluations_shared_among_processes_equal_the_serial_ones(paper_arm):
     problem = paper_case(4, paper_arm)
     rng = np.random.default_rng(3)
-    m = 2 * CanonicalSystem.PARALLEL_NODES + 3
+    m = 2 * CanonicalSystem.PARALLEL_EVALUATIONS + 3
     y = 0.2 * rng.normal(size=(2 * problem.n_state, m))
     serial, shared = CanonicalSystem(problem), CanonicalSystem(problem, workers=2)
     try:
@@ -151,3 +151,48 @@ def test_predicted_mesh_meets_the_tolerance_in_one_round():
     # and it is no finer than what solve_bvp's own halving finds
     halving = solve_canonical(problem, loose.t, loose.y, tol=1e-7)
     assert mesh.size < 2 * halving.n_nodes
+
+
+def test_strided_jacobian_is_exact_at_its_nodes_and_linear_between(paper_arm):
+    """jacobian_stride s: the exact Jacobian at every s-th node and the last, linear in t
+    between, and at the midpoints of that mesh (solve_bvp's next call) the mean of each
+    interval's two nodes; any other call is evaluated in full."""
+    problem = paper_case(4, paper_arm)
+    rng = np.random.default_rng(5)
+    t = np.sort(rng.uniform(0.0, 3.0, 11))
+    y = 0.2 * rng.normal(size=(2 * problem.n_state, t.size))
+    exact = CanonicalSystem(problem).fun_jac(t, y)[0]
+    # the differenced columns carry rounding noise eps |rhs| / step that depends on the batch
+    noise = 1e-8 * np.abs(exact).max()
+    strided = CanonicalSystem(problem, jacobian_stride=4)
+    jacobian = strided.fun_jac(t, y)[0]
+    np.testing.assert_allclose(jacobian[..., [0, 4, 8, 10]], exact[..., [0, 4, 8, 10]], rtol=0,
+                               atol=noise)
+    weight = (t[5] - t[4]) / (t[8] - t[4])
+    np.testing.assert_allclose(jacobian[..., 5], (1 - weight) * jacobian[..., 4]
+                               + weight * jacobian[..., 8], rtol=1e-12, atol=1e-12)
+    assert strided.counts.jacobian_nodes == 4 * (problem.n_state + 1)
+    middle = t[:-1] + 0.5 * np.diff(t)
+    at_middle = strided.fun_jac(middle, 0.5 * (y[:, :-1] + y[:, 1:]))[0]
+    np.testing.assert_array_equal(at_middle, 0.5 * (jacobian[..., :-1] + jacobian[..., 1:]))
+    assert strided.counts.jacobian_nodes == 4 * (problem.n_state + 1)     # nothing evaluated
+    again = strided.fun_jac(middle, y[:, :-1])[0]           # not right after its nodes: in full
+    assert strided.counts.jacobian_nodes == 8 * (problem.n_state + 1)
+    full = CanonicalSystem(problem).fun_jac(middle, y[:, :-1])[0]
+    np.testing.assert_allclose(again[..., [0, 4, 8, 9]], full[..., [0, 4, 8, 9]], rtol=0,
+                               atol=noise)
+
+
+def test_the_strided_jacobian_changes_newton_not_the_solution():
+    """solve_bvp tests the true residuals, so a solve with the strided Jacobian meets the
+    same tolerance and lands on the same solution as one with the full Jacobian."""
+    problem = ScalarLQ(a=3.0, duration=3.0)
+    t = np.linspace(0.0, problem.duration, 41)
+    full = solve_canonical(problem, t, np.zeros((2, t.size)), tol=1e-8)
+    strided = solve_canonical(problem, t, np.zeros((2, t.size)), tol=1e-8, jacobian_stride=4)
+    assert full.success and strided.success, strided.describe()
+    assert strided.max_residual < 1e-8
+    assert strided.counts.jacobian_nodes < 0.5 * full.counts.jacobian_nodes
+    grid = np.linspace(0.0, problem.duration, 301)
+    np.testing.assert_allclose(strided.interpolant(grid), full.interpolant(grid), rtol=0,
+                               atol=1e-7 * np.abs(full.y).max())

@@ -241,11 +241,12 @@ def test_fun_jac_uses_the_exact_costate_columns(one_mode_arm, rng):
     assert system.counts.jacobian_nodes == 4 * 9                 # state columns only differenced
 
 
-def test_shared_among_processes_the_solve_is_the_same(problem):
-    """The branches' coarse solves run side by side and large meshes are split among
-    workers: neither may change the answer."""
-    serial = pinflex.solve(problem, tol=1e-4, workers=1)
-    shared = pinflex.solve(problem, tol=1e-4, workers=2)
+@pytest.mark.parametrize("seed", ["direct", "branches"])
+def test_shared_among_processes_the_solve_is_the_same(problem, seed):
+    """The branches' seeds (direct solves or Pontryagin's coarse solves) run side by side and
+    large meshes are split among workers: neither may change the answer."""
+    serial = pinflex.solve(problem, tol=1e-4, workers=1, seed=seed)
+    shared = pinflex.solve(problem, tol=1e-4, workers=2, seed=seed)
     assert serial.converged and shared.converged
     assert shared.branch == serial.branch
     assert shared.cost == pytest.approx(serial.cost, rel=1e-6)
@@ -284,3 +285,22 @@ def test_a_limit_walk_that_stops_short_is_a_failure(one_mode_arm, monkeypatch):
     assert not solution.converged
     assert "torque_limit [0.1, 0.1, 0.1] instead of [0.05, 0.05, 0.05]" in \
         solution.diagnostics["failure"]
+
+
+def test_the_direct_seeds_try_every_branch_and_keep_the_cheapest(problem):
+    """seed="direct" (the default): a direct solution from each branch's guess, and
+    Pontryagin's solve from the cheapest one; it ends on the branch of that seed."""
+    solution = pinflex.solve(problem, tol=1e-4)
+    assert solution.converged
+    trials = solution.diagnostics["branches"]
+    seeds = [trial for trial in trials if trial["seed_branch"].startswith("direct from")]
+    assert [trial["seed_branch"] for trial in seeds] == [
+        f"direct from {candidate.branch_label()}" for candidate in problem.branch_problems()]
+    cheapest = min((trial for trial in seeds if trial["converged"]), key=lambda t: t["cost"])
+    assert trials[-1]["seed_branch"] == f"direct collocation ({cheapest['branch']})"
+    assert solution.branch == cheapest["branch"]
+    # the direct one collocates on 100 intervals only
+    assert solution.cost == pytest.approx(cheapest["cost"], rel=5e-3)
+    single = pinflex.solve(problem, tol=1e-4, branches=False)
+    assert [t["seed_branch"] for t in single.diagnostics["branches"]] == [
+        f"direct from {problem.branch_label()}", f"direct collocation ({single.branch})"]
