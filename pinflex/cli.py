@@ -434,8 +434,9 @@ def build_parser() -> argparse.ArgumentParser:
                           "one nearest the start) instead of one guess per elbow branch: faster, "
                           "but it may miss the cheapest optimum")
     sol.add_argument("--direct", action="store_true",
-                     help="solve by direct collocation first (Hermite-Simpson on 100 intervals, "
-                          "IPOPT) and start Pontryagin's solver from that solution")
+                     help="start Pontryagin's solver from the direct solution (Hermite-Simpson "
+                          "on 100 intervals, IPOPT) of the problem's own guess, instead of the "
+                          "cheapest of one per elbow branch (the default)")
     sol.add_argument("--check", action="store_true",
                      help="read and check the file, print the problem it describes, and stop")
     sol.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")

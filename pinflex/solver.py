@@ -225,14 +225,17 @@ def _direct_rescue(problem: PointToPoint, base: PointToPoint, tol: float, max_no
     return (rescued if rescued[1].success else None), info
 
 
+#: The direct seeds' intervals: on 50 the constrained path problem's seed lands in dearer
+#: optima (case 6: J = 0.01303 instead of 0.008017).
 SEED_INTERVALS = 100
 
 
 def _direct_seed(problem: PointToPoint, branches: bool, workers: int, say: Progress
                  ) -> tuple[DirectSolution, list[dict]]:
-    """The cheapest direct solution (100 intervals, IPOPT tol 1e-6) from the problem's guess
-    and, with ``branches``, from each other branch's (side by side in ``workers`` processes);
-    (that solution, one trial record per seed). With none converged, the first is returned."""
+    """The cheapest direct solution (:data:`SEED_INTERVALS` intervals, IPOPT tol 1e-6) from the
+    problem's guess and, with ``branches``, from each other branch's (side by side in
+    ``workers`` processes); (that solution, one trial record per seed). With none converged,
+    the first is returned."""
     candidates = problem.branch_problems() if branches else [problem]
     seeds = _in_processes(_direct_solution, [(c, SEED_INTERVALS, 1e-6) for c in candidates],
                           workers)
@@ -492,8 +495,7 @@ def _refine(problem: PointToPoint, coarse: BVPResult, tol: float, coarse_tol: fl
         say(f"  refinement at tol {middle:g}: {current.describe()}")
         if not current.success:
             current = coarse
-    fine = _refined_solve(problem, current, tol, max_nodes, scale, workers,
-                          predict=current is not coarse)
+    fine = _refined_solve(problem, current, tol, max_nodes, scale, workers)
     stages.append(_stage(fine))
     return fine, stages
 
@@ -504,10 +506,10 @@ CLOSE_GUESS_JACOBIAN_STRIDE = 4
 
 
 def _refined_solve(problem: PointToPoint, start: BVPResult, tol: float, max_nodes: int,
-                   scale: np.ndarray, workers: int, predict: bool = True) -> BVPResult:
+                   scale: np.ndarray, workers: int) -> BVPResult:
     """solve_bvp at ``tol`` from ``start`` on the mesh predicted from its residuals (on its
-    own mesh without ``predict``, or where the prediction exceeds max_nodes)."""
-    t = predicted_mesh(start.t, start.residuals, tol) if predict else start.t
+    own mesh where the prediction exceeds max_nodes)."""
+    t = predicted_mesh(start.t, start.residuals, tol)
     t = t if t.size <= max_nodes else start.t
     return _solve_from_close(problem, t, start.interpolant(t), start.parameters, tol, max_nodes,
                              scale, workers)
