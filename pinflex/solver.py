@@ -228,17 +228,21 @@ def _direct_rescue(problem: PointToPoint, base: PointToPoint, tol: float, max_no
 #: The direct seeds' intervals: on 50 the constrained path problem's seed lands in dearer
 #: optima (case 6: J = 0.01303 instead of 0.008017).
 SEED_INTERVALS = 100
+#: A seed that IPOPT has not solved in this many iterations is given up (the paper's cases take
+#: a few tens at most).
+SEED_ITERATIONS = 300
 
 
 def _direct_seed(problem: PointToPoint, branches: bool, workers: int, say: Progress
                  ) -> tuple[DirectSolution, list[dict]]:
-    """The cheapest direct solution (:data:`SEED_INTERVALS` intervals, IPOPT tol 1e-6) from the
-    problem's guess and, with ``branches``, from each other branch's (side by side in
-    ``workers`` processes); (that solution, one trial record per seed). With none converged,
-    the first is returned."""
+    """The cheapest direct solution (:data:`SEED_INTERVALS` intervals, IPOPT tol 1e-6, at most
+    :data:`SEED_ITERATIONS` iterations) from the problem's guess and, with ``branches``, from
+    each other branch's (side by side in ``workers`` processes); (that solution, one trial
+    record per seed). With none converged, the first is returned (and solve falls back on the
+    branch seeds' Pontryagin solves)."""
     candidates = problem.branch_problems() if branches else [problem]
-    seeds = _in_processes(_direct_solution, [(c, SEED_INTERVALS, 1e-6) for c in candidates],
-                          workers)
+    seeds = _in_processes(_direct_solution, [(c, SEED_INTERVALS, 1e-6, SEED_ITERATIONS)
+                                             for c in candidates], workers)
     nj, trials = problem.arm.n_joints, []
     for candidate, seed in zip(candidates, seeds):
         label = problem.branch_label(seed.x[-1, :nj])
@@ -262,11 +266,12 @@ def _in_processes(function: Callable, arguments: list[tuple], workers: int) -> l
         return [future.result() for future in futures]
 
 
-def _direct_solution(problem: PointToPoint, intervals: int, tol: float) -> DirectSolution:
+def _direct_solution(problem: PointToPoint, intervals: int, tol: float,
+                     max_iterations: int = 3000) -> DirectSolution:
     """solve_direct, its ConvergenceWarning kept back: the caller reports the outcome."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
-        return solve_direct(problem, intervals, tol=tol)
+        return solve_direct(problem, intervals, tol=tol, max_iterations=max_iterations)
 
 
 def _start_at_limits(problem: PointToPoint, direct: DirectSolution, tol: float, max_nodes: int,

@@ -304,3 +304,19 @@ def test_the_direct_seeds_try_every_branch_and_keep_the_cheapest(problem):
     single = pinflex.solve(problem, tol=1e-4, branches=False)
     assert [t["seed_branch"] for t in single.diagnostics["branches"]] == [
         f"direct from {problem.branch_label()}", f"direct collocation ({single.branch})"]
+
+
+def test_without_a_converged_direct_seed_the_branch_seeds_take_over(problem, monkeypatch):
+    import pinflex.solver as solver
+
+    monkeypatch.setattr(solver, "SEED_ITERATIONS", 1)           # no seed can converge
+    solution = pinflex.solve(problem, tol=1e-4)
+    assert solution.converged
+    trials = solution.diagnostics["branches"]
+    seeds = [trial for trial in trials if trial["seed_branch"].startswith("direct from")]
+    assert seeds and not any(trial["converged"] for trial in seeds)
+    pontryagin = trials[len(seeds) + 1:]                        # after the failed warm start
+    assert [trial["seed_branch"] for trial in pontryagin] == [
+        candidate.branch_label() for candidate in problem.branch_problems()]
+    assert solution.cost == pytest.approx(min(t["cost"] for t in pontryagin if t["converged"]),
+                                          rel=1e-3)
