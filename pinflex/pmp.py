@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import solve_bvp
 
+from .errors import InputError
+
 __all__ = ["BVPResult", "CanonicalSystem", "OptimalControlProblem", "default_workers", "rate_scale",
            "solve_canonical"]
 
@@ -118,6 +120,11 @@ class CanonicalSystem:
         self.relative_step = relative_step
         self.counts = EvaluationCounts()
         self.workers = workers
+        if jacobian_stride is not None and not (
+                isinstance(jacobian_stride, int | np.integer)
+                and not isinstance(jacobian_stride, bool) and jacobian_stride >= 1):
+            raise InputError(f"jacobian_stride must be a positive integer or None, got "
+                             f"{jacobian_stride!r}")
         self.jacobian_stride = jacobian_stride
         self._node_jacobian: tuple[np.ndarray, np.ndarray] | None = None
         self._pool: Executor | None = None
@@ -185,9 +192,9 @@ class CanonicalSystem:
         nodes between are interpolated linearly in t; and when solve_bvp then asks for the
         interval midpoints of the same mesh, as it does next, they are the mean of their two
         nodes. That is an inexact Newton method: solve_bvp still tests the true residuals, so
-        the solution is the same, and a Newton step may need another iteration (on a mesh
-        fine enough for tol 1e-6, the interpolation error of the Jacobian is of order
-        (omega h)^2 / 8 ~ 1e-3 for the fastest mode omega).
+        the solution is the same, and a Newton step may need another iteration (the
+        interpolation error of the Jacobian is of order (omega s h)^2 / 8 for the fastest mode
+        omega: below 1e-2 for s = 4 on a mesh fine enough for tol 1e-6).
         """
         start = time.perf_counter()
         n, m = y.shape

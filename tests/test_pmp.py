@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from pinflex import paper_case
+from pinflex import InputError, paper_case
 from pinflex.pmp import CanonicalSystem, OptimalControlProblem, solve_canonical
 from pinflex.solver import predicted_mesh
 
@@ -181,6 +181,12 @@ def test_strided_jacobian_is_exact_at_its_nodes_and_linear_between(paper_arm):
     full = CanonicalSystem(problem).fun_jac(middle, y[:, :-1])[0]
     np.testing.assert_allclose(again[..., [0, 4, 8, 9]], full[..., [0, 4, 8, 9]], rtol=0,
                                atol=noise)
+
+
+@pytest.mark.parametrize("stride", [0, -2, 1.5, "4", True])
+def test_a_bad_jacobian_stride_is_refused(stride):
+    with pytest.raises(InputError, match="jacobian_stride must be a positive integer"):
+        CanonicalSystem(ScalarLQ(), jacobian_stride=stride)
 
 
 def test_the_strided_jacobian_changes_newton_not_the_solution():
