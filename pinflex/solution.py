@@ -84,9 +84,9 @@ class Solution(TrajectoryMeasures):
         self.delta = self.x[:, nj:arm.nq].sum(axis=1)
         self.hamiltonian = running + np.sum(self.costate * f, axis=1)      # H = Omega + lambda^T f
         data = arm.create_data()
-        q = self.x[:, :arm.nq]
-        self.elastic_tip = arm.elastic_tip_batch(q, data)[0]
-        self.rigid_tip = arm.elastic_tip_batch(np.hstack([q[:, :nj], 0.0 * q[:, nj:]]), data)[0]
+        self.elastic_tip = arm.elastic_tip_batch(self.x[:, :arm.nq], data)[0]
+        still = np.zeros_like(self.theta)
+        self.rigid_tip = arm.rigid_tip_motion_batch(self.theta, still, still, data)["position"]
         self.cost = float(simpson(running, x=self.t))
         self.cost_terms = {name: float(simpson(values, x=self.t))
                            for name, values in problem.cost_terms(self.x, self.tau, self.t).items()}

@@ -125,15 +125,11 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
         usable = not isinstance(guess, DirectSolution) or guess.converged
         warm = _warm_start(base, guess, coarse_tol, coarse_max_nodes) if usable else None
         if warm is None:
-            trials.append({"seed_branch": label, "branch": "", "converged": False,
-                           "cost": None, "continuation": [], "result": guess.summary()})
+            trials.append(_trial(label, base, False, None, None, guess.summary()))
         else:
             cost = _cost(base, warm) if warm.success else None
-            final = warm.y[:nj, -1]
-            trials.append({"seed_branch": label, "branch": base.branch_label(final),
-                           "converged": warm.success, "cost": cost,
-                           "final_joint_angles": final.tolist(), "continuation": [],
-                           "result": warm.describe()})
+            trials.append(_trial(label, base, warm.success, cost, warm.y[:nj, -1],
+                                 warm.describe()))
             say(f"{label}: " + (f"J = {cost:.6g}" if warm.success
                                 else "failed; trying the default guesses"))
             if warm.success:
@@ -150,9 +146,8 @@ def solve(problem: PointToPoint, tol: float = 1e-6, branches: bool = True,
         cost = _cost(candidate, result) if result.success else None
         final = result.y[:nj, -1]
         label = candidate.branch_label(final)
-        trials.append({"seed_branch": seed, "branch": label, "converged": result.success,
-                       "cost": cost, "final_joint_angles": final.tolist(),
-                       "continuation": steps, "result": result.describe()})
+        trials.append(_trial(seed, candidate, result.success, cost, final, result.describe(),
+                             steps))
         say(f"guess on branch {seed}: " + (f"J = {cost:.6g}, ends on branch {label} at "
                                             f"{np.round(final, 3).tolist()}"
                                             if result.success else "failed"))
@@ -245,14 +240,27 @@ def _direct_seed(problem: PointToPoint, branches: bool, workers: int, say: Progr
                                              for c in candidates], workers)
     nj, trials = problem.arm.n_joints, []
     for candidate, seed in zip(candidates, seeds):
-        label = problem.branch_label(seed.x[-1, :nj])
-        trials.append({"seed_branch": f"direct from {candidate.branch_label()}", "branch": label,
-                       "converged": seed.converged, "cost": seed.cost if seed.converged else None,
-                       "final_joint_angles": seed.x[-1, :nj].tolist(), "continuation": [],
-                       "result": seed.summary()})
-        say(f"seed from branch {candidate.branch_label()}: {seed.summary()}, ends on {label}")
+        final = seed.x[-1, :nj]
+        trials.append(_trial(f"direct from {candidate.branch_label()}", problem, seed.converged,
+                             seed.cost if seed.converged else None, final, seed.summary()))
+        say(f"seed from branch {candidate.branch_label()}: {seed.summary()}, ends on "
+            f"{problem.branch_label(final)}")
     converged = [seed for seed in seeds if seed.converged]
     return (min(converged, key=lambda seed: seed.cost) if converged else seeds[0]), trials
+
+
+def _trial(seed_branch: str, problem: PointToPoint, converged: bool, cost: float | None,
+           final: np.ndarray | None, result: str, continuation: list[dict] | None = None
+           ) -> dict:
+    """One seed's record in ``diagnostics["branches"]``: where it started, the branch of its
+    final joint angles ``final`` (none when it was not solved), its outcome."""
+    record = {"seed_branch": seed_branch,
+              "branch": "" if final is None else problem.branch_label(final),
+              "converged": converged, "cost": cost}
+    if final is not None:
+        record["final_joint_angles"] = final.tolist()
+    record.update(continuation=continuation or [], result=result)
+    return record
 
 
 def _in_processes(function: Callable, arguments: list[tuple], workers: int) -> list:
