@@ -1,12 +1,16 @@
-"""pinflex: dynamics and optimal trajectories of flexible, redundant planar manipulators.
+"""pinflex: dynamics and optimal trajectories of flexible, redundant manipulators.
 
-The rigid links come from a URDF through Pinocchio; the flexible last link is an assumed-mode
-Euler-Bernoulli beam (:mod:`pinflex.beam`) coupled into B(q) ddq + h(q, dq) = [tau; 0]
-(:mod:`pinflex.arm`). See ``MODEL.md`` of the project for the conventions.
+The rigid links come from a URDF through Pinocchio; a flexible link is an assumed-mode
+Euler-Bernoulli beam coupled into B(q) ddq + h(q, dq) = [tau; 0] (:mod:`pinflex.model`). A
+problem says what is solved, composed of ends, weighted cost terms and constraints
+(:mod:`pinflex.ocp`); Pontryagin's principle and direct collocation say how
+(:mod:`pinflex.methods`), and :func:`solve` composes them (:mod:`pinflex.solvers`). See
+``docs/model.md`` for the physics and ``docs/architecture.md`` for the layers.
 """
 
-from . import paths
-from .arm import (
+from . import _compat
+from .errors import ConvergenceWarning, InputError, ModelError, PinflexError, SingularPoseError
+from .model.arm import (
     MODELS_DIR,
     AccelerationControlDerivatives,
     ArmData,
@@ -14,19 +18,35 @@ from .arm import (
     bundled_model,
     load_paper_arm,
 )
-from .beam import EulerBernoulliBeam
-from .collocation import DirectSolution, solve_direct
-from .description import ArmParameters, write_urdf
-from .errors import ConvergenceWarning, InputError, ModelError, PinflexError
-from .path_problems import PathConstrained, PathTracking, PathWeights
-from .paths import CircularArc, FunctionPath, SampledPath, TipPath
-from .problem_file import read_problem
-from .problems import Joints, PointToPoint, Tip, Weights, paper_case
-from .simulation import Simulation, simulate
-from .solution import Solution, load_solution
-from .solver import solve
-from .sweeps import SweepResult, sweep
-from .visualisation import export_html
+from .model.beam import EulerBernoulliBeam
+from .model.description import ArmParameters, write_urdf
+from .model.simulation import Simulation, simulate
+from .ocp import (
+    CircularArc,
+    CostSum,
+    CostTerm,
+    Evaluation,
+    FunctionPath,
+    Joints,
+    PathConstrained,
+    PathTracking,
+    PathWeights,
+    PointToPoint,
+    Problem,
+    SampledPath,
+    TermDerivatives,
+    Tip,
+    TipPath,
+    Weights,
+    paths,
+)
+from .paper.cases import paper_case
+from .results.direct_solution import DirectSolution
+from .results.solution import Solution, load_solution
+from .solvers import solve
+from .solvers.direct import solve_direct
+
+_compat.install()
 
 __all__ = [
     "MODELS_DIR",
@@ -35,8 +55,11 @@ __all__ = [
     "ArmParameters",
     "CircularArc",
     "ConvergenceWarning",
+    "CostSum",
+    "CostTerm",
     "DirectSolution",
     "EulerBernoulliBeam",
+    "Evaluation",
     "FlexibleArm",
     "FunctionPath",
     "InputError",
@@ -47,10 +70,13 @@ __all__ = [
     "PathWeights",
     "PinflexError",
     "PointToPoint",
+    "Problem",
     "SampledPath",
     "Simulation",
+    "SingularPoseError",
     "Solution",
     "SweepResult",
+    "TermDerivatives",
     "Tip",
     "TipPath",
     "Weights",
@@ -71,12 +97,19 @@ __all__ = [
 
 __version__ = "0.1.0"
 
+#: Imported on first use, so that ``import pinflex`` imports neither matplotlib nor meshcat.
+_LAZY = {"reproduce": "pinflex.paper.reproduction", "sweep": "pinflex.app.sweeps",
+         "SweepResult": "pinflex.app.sweeps", "export_html": "pinflex.viz.visualisation",
+         "read_problem": "pinflex.app.problem_file"}
+
 
 def __getattr__(name: str) -> object:
-    """``pinflex.reproduce``, imported on first use: it draws, and matplotlib is not imported
-    by ``import pinflex``."""
-    if name == "reproduce":
-        from .reproduction import reproduce
+    if name in _LAZY:
+        import importlib
 
-        return reproduce
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    if name in _compat.MOVED:
+        import sys
+
+        return sys.modules[f"pinflex.{name}"]
     raise AttributeError(f"module 'pinflex' has no attribute {name!r}")

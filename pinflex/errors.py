@@ -22,3 +22,13 @@ class InputError(PinflexError, ValueError):
 
 class ConvergenceWarning(UserWarning):
     """A solver returned a result that did not converge; its ``converged`` flag is False."""
+
+
+class SingularPoseError(InputError):
+    """An end lies at a singular pose of the arm where the problem needs a regular one (the
+    rigid tip held on a path cannot start from the stretched arm). ``position``: the end's tip
+    position (m)."""
+
+    def __init__(self, message: str, position: tuple[float, ...]) -> None:
+        super().__init__(message)
+        self.position = position

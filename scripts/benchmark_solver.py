@@ -25,7 +25,7 @@ import pinflex
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--case", type=int, default=4)
-    parser.add_argument("--formulation", choices=pinflex.problems.FORMULATIONS,
+    parser.add_argument("--formulation", choices=pinflex.paper.cases.FORMULATIONS,
                         default="constrained", help="for the path cases 5-8")
     parser.add_argument("--tol", type=float, default=1e-6)
     parser.add_argument("--repeat", type=int, default=3, help="runs to time (default 3)")
@@ -49,7 +49,7 @@ def main() -> None:
         if profiler:
             profiler.disable()
 
-    seed = args.seed or problem.default_seed
+    seed = args.seed or "direct"
     print(f"case {args.case} ({type(problem).__name__}), tol {args.tol:g}, seed {seed}, "
           f"{'one branch' if args.single_branch else 'all branches'}: "
           f"fastest {min(seconds):.2f} s, median {statistics.median(seconds):.2f} s "

@@ -24,7 +24,7 @@ def main() -> None:
     parser.add_argument("--cases", type=int, nargs="+", default=[1, 2, 3, 4])
     parser.add_argument("--intervals", type=int, nargs="+", default=[100, 200])
     parser.add_argument("--formulation", default="constrained",
-                        choices=pinflex.problems.FORMULATIONS)
+                        choices=pinflex.paper.cases.FORMULATIONS)
     args = parser.parse_args()
     print("| case | J Pontryagin | intervals | J direct | rel. diff | max dtheta rad "
           "| max ddelta mm | iterations | direct s | Pontryagin s |")

@@ -11,7 +11,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from pinflex.description import ArmParameters, write_urdf
+from pinflex.model.description import ArmParameters, write_urdf
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
 

@@ -18,7 +18,7 @@ def main() -> None:
     args = parser.parse_args()
     arm = pinflex.load_paper_arm(n_modes=args.modes)
     problem = pinflex.PointToPoint(arm, pinflex.Tip(1.4, 0.0), pinflex.Tip(1.27, 0.1), 3.0,
-                                   pinflex.problems.PAPER_WEIGHTS[1], torque_limit=0.06,
+                                   pinflex.paper.cases.PAPER_WEIGHTS[1], torque_limit=0.06,
                                    speed_limit=0.5)
     start = time.perf_counter()
     solution = pinflex.solve(problem, tol=args.tol, branches=False,

@@ -2,7 +2,7 @@
 
     python scripts/time_reproduce.py [--out DIR] [--target 180] [-- reproduce options...]
 
-Runs the command line in a fresh process (``python -m pinflex.cli reproduce``, so imports and
+Runs the command line in a fresh process (``python -m pinflex reproduce``, so imports and
 start-up count), into a temporary folder unless --out is given, then prints each case's time
 from its results.json (solve, then files: solution, figures, animation) and the wall-clock total
 against the target. Options after ``--`` go to ``pinflex reproduce`` (e.g. ``-- --cases 1-4``,
@@ -35,7 +35,7 @@ def main() -> int:
     extra = args.extra[1:] if args.extra[:1] == ["--"] else args.extra
     with tempfile.TemporaryDirectory(prefix="pinflex-reproduce-") as scratch:
         out = args.out or Path(scratch) / "results"
-        command = [sys.executable, "-m", "pinflex.cli", "reproduce", "--out", str(out), *extra]
+        command = [sys.executable, "-m", "pinflex", "reproduce", "--out", str(out), *extra]
         print(f"{' '.join(command)}  ({os.cpu_count()} CPUs, {platform.processor() or platform.machine()})",
               flush=True)
         begin = time.perf_counter()

@@ -68,3 +68,20 @@ def central_difference(function: Callable[[np.ndarray], np.ndarray], z: np.ndarr
         columns.append((np.atleast_1d(function(z + dz)) - np.atleast_1d(function(z - dz)))
                        / (2.0 * step))
     return np.array(columns).T
+
+
+@pytest.fixture(scope="session")
+def one_mode_arm() -> pinflex.FlexibleArm:
+    return pinflex.load_paper_arm(n_modes=1)
+
+
+@pytest.fixture(scope="session")
+def p2p_problem(one_mode_arm) -> pinflex.PointToPoint:
+    """The paper's case 4 on the one-mode arm."""
+    return pinflex.PointToPoint(one_mode_arm, pinflex.Tip(1.4, 0.0), pinflex.Tip(1.27, 0.1), 3.0,
+                                pinflex.Weights(50.0, 1.0, 50.0))
+
+
+@pytest.fixture(scope="session")
+def p2p_solution(p2p_problem) -> pinflex.Solution:
+    return pinflex.solve(p2p_problem, tol=1e-4, branches=False)

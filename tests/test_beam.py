@@ -9,7 +9,7 @@ import pytest
 from conftest import central_difference
 
 from pinflex import EulerBernoulliBeam, ModelError
-from pinflex.beam import OMEGA
+from pinflex.model.beam import OMEGA
 
 # The paper's flexible link (MODEL.md section 1).
 PAPER = dict(length=0.8, youngs_modulus=71e9, density=2710.0, width=0.020, thickness=0.0025,

@@ -19,10 +19,12 @@ import numpy as np
 import pytest
 
 import pinflex
-import pinflex.cli as cli
+import pinflex.app.cli as cli
 from pinflex import FlexibleArm, bundled_model
-from pinflex.cli import main
-from pinflex.plots import FIGURES
+from pinflex.app.cli import main
+from pinflex.io.serialisation import problem_to_dict
+from pinflex.solvers.records import Stage
+from pinflex.viz.plots import FIGURES
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ROOT / "models"
@@ -66,7 +68,7 @@ def mode_rows(out: str) -> list[tuple[int, float]]:
 
 
 def run_module(*argv: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "pinflex.cli", *argv], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "pinflex", *argv], capture_output=True,
                           text=True, timeout=60)
 
 
@@ -366,13 +368,12 @@ def test_solve_direct_starts_from_a_direct_solution(capsys: pytest.CaptureFixtur
     path = small_problem(tmp_path)
     status = main(["solve", str(path), "--tol", "1e-3", "--single-branch", "--direct",
                    "--no-html", "-q"])
-    out, err = capsys.readouterr()
+    _, err = capsys.readouterr()
     assert status == 0, err
-    lines = out.splitlines()
-    assert lines[1].startswith("direct collocation converged (Solve_Succeeded): J = 14.7")
-    assert lines[2].startswith("converged, branch ++: J = 14.6")
     saved = pinflex.load_solution(tmp_path / "small" / "small")
-    assert [t["seed_branch"] for t in saved.diagnostics["branches"]] == ["warm start"]
+    assert saved.converged and saved.branch == "++"
+    assert saved.cost == pytest.approx(14.68, rel=1e-3)     # the paper's case 4 on this arm
+    assert [t["stage"] for t in saved.diagnostics["branches"]] == [Stage.WARM_START]
 
 
 def test_solve_the_example_is_the_papers_case_4(capsys: pytest.CaptureFixture[str],
@@ -389,7 +390,7 @@ def test_solve_the_example_is_the_papers_case_4(capsys: pytest.CaptureFixture[st
     line = user_error_allowing_output(capsys, "solve", str(EXAMPLE), "--out", str(tmp_path))
     assert line == "pinflex solve: error: stopped by the test"
     ((problem, tol, branches),) = seen
-    assert problem.to_dict() == pinflex.paper_case(4).to_dict()
+    assert problem_to_dict(problem) == problem_to_dict(pinflex.paper_case(4))
     assert (tol, branches) == (1e-6, True)
 
 
@@ -458,8 +459,8 @@ def test_solve_a_path_problem(solved_path: tuple[Path, int, str, str]) -> None:
     assert lines[1].startswith("converged, branch ")
     saved = pinflex.load_solution(folder / "path")
     assert type(saved.problem) is pinflex.PathConstrained and saved.converged
-    expected = pinflex.paper_case(8, pinflex.load_paper_arm(n_modes=1)).to_dict()
-    description = saved.problem.to_dict()
+    expected = problem_to_dict(pinflex.paper_case(8, pinflex.load_paper_arm(n_modes=1)))
+    description = problem_to_dict(saved.problem)
     assert description.pop("goal_angles") == pytest.approx(expected.pop("goal_angles"), abs=1e-12)
     assert description == expected
     assert saved.metrics()["max_path_deviation_mm"] < 1e-3

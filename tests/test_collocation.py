@@ -10,7 +10,8 @@ from conftest import central_difference
 
 import pinflex
 from pinflex import InputError, PointToPoint, Tip, Weights
-from pinflex.collocation import HermiteSimpson
+from pinflex.methods.direct import HermiteSimpson
+from pinflex.methods.pontryagin import Pontryagin
 
 GOAL = Tip(1.27, 0.1)
 
@@ -70,7 +71,7 @@ def test_direct_solution_meets_the_ends_and_the_hard_limits(one_mode_arm):
     """Case 1 breaks the 0.5 rad/s and 0.06 N m limits when free; as NLP bounds they hold at
     every collocation point, and the ends are the problem's."""
     problem = PointToPoint(one_mode_arm, Tip(1.4, 0.0), GOAL, 3.0,
-                           pinflex.problems.PAPER_WEIGHTS[1], torque_limit=0.03, speed_limit=0.3)
+                           pinflex.paper.cases.PAPER_WEIGHTS[1], torque_limit=0.03, speed_limit=0.3)
     solution = pinflex.solve_direct(problem, 60)
     assert solution.converged, solution.summary()
     assert np.all(solution.max_torque <= 0.03 + 1e-8)
@@ -81,7 +82,7 @@ def test_direct_solution_meets_the_ends_and_the_hard_limits(one_mode_arm):
     assert np.allclose(one_mode_arm.rigid_tip(solution.x[-1, :nj]), GOAL.position, atol=1e-8)
     # the multipliers give the costate: H is minimised at u, so dH/du = 0 there
     costate = solution.costate
-    u = problem.without_limits().canonical(solution.x, costate, solution.t)[0]
+    u = Pontryagin(problem.without_limits()).canonical(solution.x, costate, solution.t)[0]
     inside = np.all(np.abs(solution.tau) < 0.029, axis=1) & np.all(
         np.abs(solution.x[:, one_mode_arm.nq:one_mode_arm.nq + nj]) < 0.29, axis=1)
     assert np.max(np.abs(u[inside] - solution.u[inside])) < 0.05 * np.max(np.abs(solution.u))
@@ -126,7 +127,7 @@ def test_bad_direct_inputs_are_refused(one_mode_arm, call, match):
 
 def test_a_direct_solve_that_runs_out_of_iterations_says_so(one_mode_arm):
     problem = PointToPoint(one_mode_arm, Tip(1.4, 0.0), GOAL, 3.0,
-                           pinflex.problems.PAPER_WEIGHTS[1])
+                           pinflex.paper.cases.PAPER_WEIGHTS[1])
     with pytest.warns(pinflex.ConvergenceWarning, match="Maximum_Iterations_Exceeded"):
         solution = pinflex.solve_direct(problem, 40, max_iterations=2)
     assert not solution.converged

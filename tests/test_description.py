@@ -14,7 +14,7 @@ import yourdfpy
 from lxml import etree
 
 from pinflex import ArmParameters, FlexibleArm, ModelError, bundled_model, write_urdf
-from pinflex.description import build_urdf, read_flexible_link
+from pinflex.model.description import build_urdf, read_flexible_link
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ROOT / "models"

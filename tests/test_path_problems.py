@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 import pinflex
-from pinflex import InputError
-from pinflex.path_problems import PathConstrained, PathTracking, PathWeights
-from pinflex.paths import paper_path
-from pinflex.problems import problem_from_dict
+from pinflex import InputError, PathConstrained, PathTracking, PathWeights
+from pinflex.io.serialisation import problem_from_dict, problem_to_dict
+from pinflex.methods.guesses import initial_guess
+from pinflex.methods.pontryagin import Pontryagin
+from pinflex.paper.cases import paper_path
 
 
 @pytest.fixture
@@ -43,7 +44,7 @@ def test_tracking_ends_are_the_paths(tracking):
 
 
 def test_initial_guess_puts_the_rigid_tip_on_the_path(tracking, one_mode_arm):
-    t, y, _ = tracking.initial_guess(31)
+    t, y, _ = initial_guess(tracking, 31)
     tips = np.array([one_mode_arm.rigid_tip(theta) for theta in y[:3].T])
     np.testing.assert_allclose(tips, tracking.desired_tip(t), atol=1e-9)
 
@@ -78,14 +79,14 @@ def test_tracking_costate_equation_is_the_gradient_of_the_minimised_hamiltonian(
     x = np.concatenate([rng.uniform(-0.5, 0.5, 3), [0.003], rng.normal(0, 0.2, 3), [0.02]])
     costate = rng.normal(0.0, 0.05, 8)
     t = np.array([1.3])
-    _, _, h_x, _ = problem.canonical(x[None], costate[None], t)
-    numeric = np.array([(problem.hamiltonian((x + e)[None], costate[None], t)
-                         - problem.hamiltonian((x - e)[None], costate[None], t))[0] / 2e-6
+    _, _, h_x, _ = Pontryagin(problem).canonical(x[None], costate[None], t)
+    numeric = np.array([(Pontryagin(problem).hamiltonian((x + e)[None], costate[None], t)
+                         - Pontryagin(problem).hamiltonian((x - e)[None], costate[None], t))[0] / 2e-6
                         for e in 1e-6 * np.eye(8)])
     np.testing.assert_allclose(h_x[0], numeric, rtol=1e-5, atol=1e-7 * np.abs(numeric).max())
-    partial = problem.hamiltonian_time_partial(x[None], costate[None], t)
-    numeric_t = (problem.hamiltonian(x[None], costate[None], t + 1e-6)
-                 - problem.hamiltonian(x[None], costate[None], t - 1e-6)) / 2e-6
+    partial = Pontryagin(problem).hamiltonian_time_partial(x[None], costate[None], t)
+    numeric_t = (Pontryagin(problem).hamiltonian(x[None], costate[None], t + 1e-6)
+                 - Pontryagin(problem).hamiltonian(x[None], costate[None], t - 1e-6)) / 2e-6
     np.testing.assert_allclose(partial, numeric_t, rtol=1e-6)
 
 
@@ -95,7 +96,7 @@ def test_tracking_solution_survives_save_and_load(tracking_solution, tmp_path):
     assert isinstance(again.problem, PathTracking)
     assert again.cost == pytest.approx(tracking_solution.cost, rel=1e-12)
     np.testing.assert_allclose(again.tau, tracking_solution.tau, rtol=1e-12, atol=1e-15)
-    assert problem_from_dict(tracking_solution.problem.to_dict()).describe() == \
+    assert problem_from_dict(problem_to_dict(tracking_solution.problem)).describe() == \
         tracking_solution.problem.describe()
 
 
@@ -106,8 +107,8 @@ def test_bad_path_problems_are_refused(one_mode_arm, tracking):
         PathTracking(one_mode_arm, paper_path(), pinflex.Weights(1, 1, 1))
     with pytest.raises(InputError, match="weight w_e must be a finite number"):
         PathWeights(1.0, 1.0, -1.0)
-    with pytest.raises(InputError, match="depends on time: pass the times"):
-        tracking.canonical(np.zeros((1, 8)), np.zeros((1, 8)))
+    with pytest.raises(InputError, match="depends on time"):
+        Pontryagin(tracking).canonical(np.zeros((1, 8)), np.zeros((1, 8)))
     with pytest.raises(InputError, match="unknown problem kind 'spline'"):
         problem_from_dict({"kind": "spline"})
 
@@ -131,7 +132,7 @@ def constrained_solution(constrained) -> pinflex.Solution:
 def test_constrained_boundary_conditions_count_to_4n(constrained):
     n_x = constrained.n_state
     assert constrained.n_parameters == 0
-    residual = constrained.boundary_residual(*(np.zeros(n_x) for _ in range(4)), np.zeros(0))
+    residual = Pontryagin(constrained).boundary_residual(*(np.zeros(n_x) for _ in range(4)), np.zeros(0))
     assert residual.size == 2 * n_x
 
 
@@ -166,35 +167,38 @@ def test_constrained_hamiltonian_changes_only_by_its_explicit_time_derivative(
 
 
 def test_constrained_control_meets_the_constraint_and_minimises_h_on_it(constrained, rng):
-    t, y, _ = constrained.initial_guess(41)
+    t, y, _ = initial_guess(constrained, 41)
     x, costate, tt = y[:8, 20:21].T, rng.normal(0.0, 0.05, (1, 8)), t[20:21]
-    control = constrained._constrained_minimiser(x, costate, tt)
-    c = constrained._constraint(x[:, :3], x[:, 4:7], control.u, tt)
-    np.testing.assert_allclose(c, constrained.epsilon * control.mu / (2 * 14.0), atol=1e-12)
+    minimiser = Pontryagin(constrained).minimiser
+    control = minimiser.control(x, costate, tt)
+    tip = constrained.arm.rigid_tip_motion_batch(x[:, :3], x[:, 4:7], control.u)
+    c = constrained.constraints.path.acceleration_residual(tip, tt)
+    epsilon = minimiser.epsilon
+    np.testing.assert_allclose(c, epsilon * control.mu / (2 * 14.0), atol=1e-12)
     assert np.abs(c).max() < 1e-9
     # any other acceleration on the constraint raises H: move along zeta's null space
     zeta = constrained.arm.tip_jacobian(x[0, :3])
     null = np.linalg.svd(zeta)[2][-1]
-    h_star = constrained.hamiltonian_at(x, control.u, costate, tt)[0]
+    h_star = Pontryagin(constrained).hamiltonian_at(x, control.u, costate, tt)[0]
     for step in (-1e-2, 1e-2):
-        assert constrained.hamiltonian_at(x, control.u + step * null, costate, tt)[0] > h_star
+        assert Pontryagin(constrained).hamiltonian_at(x, control.u + step * null, costate, tt)[0] > h_star
 
 
 def test_constrained_costate_equation_is_the_gradient_of_the_minimised_hamiltonian(
         constrained, rng):
-    t, y, _ = constrained.initial_guess(41)
+    t, y, _ = initial_guess(constrained, 41)
     x = y[:8, 25].copy()
     x[3], x[7] = 0.003, 0.02
     x[:3] += 1e-3 * rng.normal(size=3)                      # off the path: c's terms count
     costate, tt = rng.normal(0.0, 0.05, 8), t[25:26]
-    _, _, h_x, _ = constrained.canonical(x[None], costate[None], tt)
-    numeric = np.array([(constrained.hamiltonian((x + e)[None], costate[None], tt)
-                         - constrained.hamiltonian((x - e)[None], costate[None], tt))[0] / 2e-6
+    _, _, h_x, _ = Pontryagin(constrained).canonical(x[None], costate[None], tt)
+    numeric = np.array([(Pontryagin(constrained).hamiltonian((x + e)[None], costate[None], tt)
+                         - Pontryagin(constrained).hamiltonian((x - e)[None], costate[None], tt))[0] / 2e-6
                         for e in 1e-6 * np.eye(8)])
     np.testing.assert_allclose(h_x[0], numeric, rtol=1e-5, atol=1e-7 * np.abs(numeric).max())
-    partial = constrained.hamiltonian_time_partial(x[None], costate[None], tt)
-    numeric_t = (constrained.hamiltonian(x[None], costate[None], tt + 1e-6)
-                 - constrained.hamiltonian(x[None], costate[None], tt - 1e-6)) / 2e-6
+    partial = Pontryagin(constrained).hamiltonian_time_partial(x[None], costate[None], tt)
+    numeric_t = (Pontryagin(constrained).hamiltonian(x[None], costate[None], tt + 1e-6)
+                 - Pontryagin(constrained).hamiltonian(x[None], costate[None], tt - 1e-6)) / 2e-6
     np.testing.assert_allclose(partial, numeric_t, rtol=1e-5)
 
 
@@ -212,11 +216,11 @@ def test_constrained_refuses_what_it_cannot_do(one_mode_arm):
 def test_constrained_exact_costate_columns_match_differences(one_mode_arm, rng, rate):
     problem = PathConstrained(one_mode_arm, NUDGED, PathWeights(1.0, 14.0, 40.0),
                               constraint_rate=rate)
-    t, y, _ = problem.initial_guess(41)
+    t, y, _ = initial_guess(problem, 41)
     x = y[:8, 10:15].T + np.column_stack([1e-3 * rng.normal(size=(5, 3)), np.full(5, 0.003),
                                           0.05 * rng.normal(size=(5, 3)), np.full(5, 0.02)])
     costate, tt = rng.normal(0.0, 0.05, (5, 8)), t[10:15]
-    system = pinflex.pmp.CanonicalSystem(problem)
+    system = pinflex.methods.pontryagin.CanonicalSystem(Pontryagin(problem))
 
     def rhs(lam: np.ndarray) -> np.ndarray:
         return system._rhs(np.vstack([x.T, lam.T]), tt).T
@@ -226,7 +230,7 @@ def test_constrained_exact_costate_columns_match_differences(one_mode_arm, rng, 
         step = np.zeros_like(costate)
         step[:, j] = 1e-6
         numeric[:, :, j] = (rhs(costate + step) - rhs(costate - step)) / 2e-6
-    exact = problem.costate_jacobian(x, costate, tt)
+    exact = Pontryagin(problem).costate_jacobian(x, costate, tt)
     np.testing.assert_allclose(exact, numeric, atol=1e-7 * np.abs(numeric).max())
 
 

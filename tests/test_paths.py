@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from pinflex import InputError
-from pinflex.paths import (
+from pinflex.ocp.paths import (
     CircularArc,
     FunctionPath,
     SampledPath,
-    paper_path,
     path_from_dict,
     quintic_timing,
 )
+from pinflex.paper.cases import paper_path
 
 
 def time_derivative(path, t: np.ndarray, which: int, h: float = 1e-5) -> np.ndarray:

@@ -17,7 +17,8 @@ from matplotlib.figure import Figure
 from matplotlib.image import imread
 
 import pinflex
-from pinflex import InputError, plots
+from pinflex import InputError
+from pinflex.viz import plots
 
 PATH_CENTRE, PATH_RADIUS = np.array([1.3, 0.0]), 0.1
 
@@ -164,14 +165,14 @@ def test_tip_path_shows_both_tips_the_ends_and_the_desired_path(paper_motion, pa
 
 
 def test_tracking_error_is_the_elastic_tips_distance_in_mm_with_the_limit(path_motion):
-    figure = plots.tracking_error(path_motion)
+    figure = plots.tracking_error(path_motion, limit=0.016)
     ax = figure.axes[0]
     (line,) = _data_lines(ax)
     expected = 1e3 * np.linalg.norm(path_motion.elastic_tip - _desired_tip(path_motion.t), axis=1)
     np.testing.assert_allclose(line.get_ydata(), expected)
     assert _limit_values(ax) == [16.0]                      # the paper's 16 mm, in mm
     assert _limit_values(plots.tracking_error(path_motion, limit=0.01).axes[0]) == [10.0]
-    assert _limit_values(plots.tracking_error(path_motion, limit=None).axes[0]) == []
+    assert _limit_values(plots.tracking_error(path_motion).axes[0]) == []    # none by default
 
 
 # ---------------------------------------------------------------------------- limits
@@ -296,7 +297,7 @@ def test_figures_build_in_threads_without_pyplot(paper_motion, other_paper_motio
         images = list(pool.map(render, range(8)))
     assert images[0] == images[2] == images[4] and images[1] == images[3] and images[0] != images[1]
     # pyplot (its global figure manager and backend choice) is never imported
-    code = ("import io, sys, numpy as np, pinflex, pinflex.plots as p; a = pinflex.load_paper_arm(); "
+    code = ("import io, sys, numpy as np, pinflex, pinflex.viz.plots as p; a = pinflex.load_paper_arm(); "
             "m = pinflex.simulate(a, np.zeros(a.nq), np.zeros(a.nq), 0.1, n_samples=11); "
             "p.overview(m).savefig(io.BytesIO(), format='png'); "
             "print('matplotlib.pyplot' in sys.modules)")

@@ -7,8 +7,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from pinflex import InputError, paper_case
-from pinflex.pmp import CanonicalSystem, OptimalControlProblem, solve_canonical
-from pinflex.solver import predicted_mesh
+from pinflex.methods.pontryagin import Pontryagin
+from pinflex.methods.pontryagin.canonical import CanonicalSystem, OptimalControlProblem, solve_canonical
+from pinflex.solvers.refinement import predicted_mesh
 
 
 class DoubleIntegrator(OptimalControlProblem):
@@ -118,7 +119,7 @@ def test_failure_is_reported_with_diagnostics():
 
 
 def test_evaluations_shared_among_processes_equal_the_serial_ones(paper_arm):
-    problem = paper_case(4, paper_arm)
+    problem = Pontryagin(paper_case(4, paper_arm))
     rng = np.random.default_rng(3)
     m = 2 * CanonicalSystem.PARALLEL_EVALUATIONS + 3
     y = 0.2 * rng.normal(size=(2 * problem.n_state, m))
@@ -157,7 +158,7 @@ def test_strided_jacobian_is_exact_at_its_nodes_and_linear_between(paper_arm):
     """jacobian_stride s: the exact Jacobian at every s-th node and the last, linear in t
     between, and at the midpoints of that mesh (solve_bvp's next call) the mean of each
     interval's two nodes; any other call is evaluated in full."""
-    problem = paper_case(4, paper_arm)
+    problem = Pontryagin(paper_case(4, paper_arm))
     rng = np.random.default_rng(5)
     t = np.sort(rng.uniform(0.0, 3.0, 11))
     y = 0.2 * rng.normal(size=(2 * problem.n_state, t.size))

@@ -11,7 +11,8 @@ import pytest
 
 import pinflex
 from pinflex import InputError, Joints, ModelError, Tip
-from pinflex.problem_file import parse_problem, read_problem
+from pinflex.app.problem_file import parse_problem, read_problem
+from pinflex.io.serialisation import problem_to_dict
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -45,7 +46,7 @@ def error_of(path: Path) -> str:
 
 def test_the_example_is_the_papers_case_4() -> None:
     problem = read_problem(EXAMPLES / "case4.toml")
-    assert problem.to_dict() == pinflex.paper_case(4).to_dict()
+    assert problem_to_dict(problem) == problem_to_dict(pinflex.paper_case(4))
 
 
 def test_a_small_problem(tmp_path: Path) -> None:
@@ -78,7 +79,8 @@ def test_parse_problem_takes_a_document(tmp_path: Path) -> None:
                 "goal": {"tip": [1.27, 0.1]}, "duration": 3, "weights": {"w_phi": 50, "w_tau": 1,
                                                                           "w_v": 50}}
     problem = parse_problem(document)
-    assert problem.to_dict() == pinflex.paper_case(4, pinflex.load_paper_arm(n_modes=1)).to_dict()
+    assert problem_to_dict(problem) == problem_to_dict(
+        pinflex.paper_case(4, pinflex.load_paper_arm(n_modes=1)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -213,7 +215,7 @@ def test_the_path_examples_are_the_papers_case_8(name: str, formulation: str) ->
     problem = read_problem(EXAMPLES / name)
     expected = pinflex.paper_case(8, formulation=formulation)
     assert type(problem) is type(expected)
-    assert problem.to_dict() == expected.to_dict()
+    assert problem_to_dict(problem) == problem_to_dict(expected)
 
 
 def test_an_arc_constrained_by_default(tmp_path: Path) -> None:
@@ -261,7 +263,7 @@ def test_the_papers_path_starts_as_paper_case_does(tmp_path: Path, formulation: 
                                                    start_angle: float) -> None:
     problem = read_problem(path_file(tmp_path, "paper = true\n",
                                      top=f"formulation = '{formulation}'\n"))
-    assert problem.path.to_dict() == pinflex.paths.paper_path(2.0, start_angle).to_dict()
+    assert problem.path.to_dict() == pinflex.paper.cases.paper_path(2.0, start_angle).to_dict()
     chosen = read_problem(path_file(tmp_path, "paper = true\nstart_angle = 0.2\n",
                                     top=f"formulation = '{formulation}'\n"))
     assert chosen.path.start_angle == 0.2

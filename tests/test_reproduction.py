@@ -19,11 +19,11 @@ import numpy as np
 import pytest
 
 import pinflex
-import pinflex.reproduction as reproduction
+import pinflex.paper.reproduction as reproduction
 from pinflex import InputError
-from pinflex.cli import main
-from pinflex.plots import FIGURES
-from pinflex.reproduction import CASES, PAPER, reproduce, results_markdown
+from pinflex.app.cli import main
+from pinflex.paper.reproduction import CASES, PAPER, reproduce, results_markdown
+from pinflex.viz.plots import FIGURES
 
 FIGURE_NAMES = [name for name in FIGURES if name != "tracking_error"]
 
@@ -70,7 +70,7 @@ def drawn(monkeypatch: pytest.MonkeyPatch) -> list[dict]:
     that writes empty files under the names it would write."""
     calls: list[dict] = []
 
-    def save_figures(motions, folder, labels=None, prefix=""):
+    def save_figures(motions, folder, labels=None, prefix="", tracking_limit=None):
         motions = motions if isinstance(motions, list) else [motions]
         calls.append({"motions": motions, "labels": labels, "prefix": prefix})
         Path(folder).mkdir(parents=True, exist_ok=True)
@@ -424,7 +424,7 @@ def test_full_reproduction(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
 
 def test_reproduce_and_read_problem_are_exported_without_importing_matplotlib() -> None:
     assert pinflex.reproduce is reproduce
-    assert pinflex.read_problem is pinflex.problem_file.read_problem
+    assert pinflex.read_problem is pinflex.app.problem_file.read_problem
     script = ("import sys, pinflex; assert 'matplotlib' not in sys.modules; pinflex.reproduce; "
               "assert 'matplotlib' in sys.modules")
     subprocess.run([sys.executable, "-c", script], check=True, timeout=60)

@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 
 import pinflex
-import pinflex.sweeps
+import pinflex.app.sweeps
 from pinflex import InputError, PathWeights, PointToPoint, Tip, Weights
-from pinflex.cli import main
-from pinflex.sweeps import SweepResult, load_sweep, pareto_front, weight_points
+from pinflex.app.cli import main
+from pinflex.app.sweeps import SweepResult, load_sweep, pareto_front, weight_points
 
-SWEEP = pinflex.sweeps
+SWEEP = pinflex.app.sweeps
 GRID = {"w_phi": [10.0, 100.0], "w_v": [10.0, 50.0]}
 TOL = 1e-3
 

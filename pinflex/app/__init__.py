@@ -1,0 +1,1 @@
+"""The user-facing applications: the command line, problem files and weight sweeps."""

@@ -1,0 +1,530 @@
+"""The ``pinflex`` command line.
+
+    pinflex reproduce [--out DIR] [--cases 1,2,...] [--tol T] [--modes M] [--no-html]
+                      [--formulation {constrained,elastic}]
+                                         the paper's cases: solutions, figures, animations, tables
+    pinflex solve PROBLEM.toml [--out DIR] [--tol T] [--no-html]
+                                         a problem described in a TOML file (pinflex.problem_file)
+    pinflex sweep (PROBLEM.toml | --case K) --grid w_phi=1,10,100 [--grid ...] [--points FILE.toml]
+                  [--out DIR] [--tol T] [--workers N] [--restart] [--objectives a,b,c]
+                                         solve a problem over a grid of weights: measures, Pareto set
+    pinflex animate SOLUTION [-o OUT.html] [--magnification X] [--fps F]
+                                         a saved solution as an HTML animation
+    pinflex model [URDF] [--modes M]     the arm's joints, masses, beam data and frequencies
+    pinflex urdf PARAMS.toml [-o OUT]    write an arm's URDF from a parameter table
+
+User errors print one line on stderr and exit with status 2; a solve that does not converge
+exits with status 1 after writing its files, with the reason on stderr. Progress goes to stderr,
+results to stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ConvergenceWarning, InputError, PinflexError
+from ..model.arm import FlexibleArm, bundled_model
+from ..model.description import ArmParameters, write_urdf
+from ..paper.cases import FORMULATIONS
+from ..results.solution import load_solution
+from ..solvers import solve
+from ..solvers.direct import solve_direct
+from ..viz.visualisation import export_html
+from .problem_file import read_problem
+
+PROBLEM_FILE_HELP = """\
+problem file (TOML; examples/case4.toml is the paper's case 4):
+  kind = "point_to_point"        optional, the default
+  duration = 3.0                 s
+  start = {tip = [1.4, 0.0]}     m, or {joints = [0.0, 0.0, 0.0]} rad
+  goal = {tip = [1.27, 0.1]}
+  goal_angles = [...]            optional: the goal's inverse kinematics to start from, rad
+  torque_limit = 0.06            optional, N m: a number or one per joint (exact)
+  speed_limit = 0.5              optional, rad/s: a number or one per joint
+  [arm]
+  model = "paper_arm"            a bundled arm, or urdf = "arm.urdf" (relative to the file)
+  n_modes = 2                    optional; damping_ratio, gravity = [x, y, z] optional too
+  [weights]
+  w_phi = 50.0                   running cost w_phi delta^2 + w_tau |tau|^2 + w_v |dtheta|^2
+  w_tau = 1.0
+  w_v = 50.0
+
+path problem file (examples/case8.toml is the paper's case 8, case8_elastic.toml the same
+elastic): the tip follows [path] rest to rest, from its start to its end
+  kind = "path"
+  duration = 3.0                 s (samples: their last time, or leave it out)
+  formulation = "constrained"    optional: the paper's, the rigid tip held on the path; or
+                                 "elastic": the elastic tip tracked in the cost, no constraint
+  goal_angles = [...]            optional, as above
+  torque_limit, speed_limit      optional, elastic only, as above
+  constraint_rate = 0.0          optional, constrained only: Baumgarte rate, 1/s
+  regularisation = 1e-12         optional, constrained only: relative epsilon
+  [path]                         exactly one of:
+  paper = true                     the paper's arc; optional start_angle (rad along it;
+                                   default 0.05 constrained, since (1.4, 0) is singular, else 0)
+  centre = [1.3, 0.0]              an arc: centre, radius (m), start_angle, end_angle (rad)
+  centre, start = [x, y], end      an arc through points; optional clockwise = false
+  samples = "path.csv"             a CSV file (relative to the file): header t,x,y; s, m, m
+  [arm]                          as above
+  [weights]
+  w_phi = 1.0                    running cost w_phi delta^2 + w_tau |tau|^2 + w_e |e|^2,
+  w_tau = 14.0                   e the elastic tip's error from the path
+  w_e = 40.0
+"""
+DEFAULT_MAGNIFICATION = 10.0
+DEFAULT_OUT = "pinflex-results"
+PAPER_CASES = (1, 2, 3, 4, 5, 6, 7, 8)
+
+
+def _describe(arm: FlexibleArm) -> str:
+    model, beam = arm.model, arm.beam
+    lines = [f"arm '{model.name}' from {arm.source}",
+             f"  {arm.n_joints} revolute joints, flexible link '{arm.flexible_link}', "
+             f"{arm.n_modes} modes: q = [theta_1..{arm.n_joints}, phi_1..{arm.n_modes}]",
+             f"  gravity (base frame): {np.array2string(arm.gravity, precision=4)} m/s^2",
+             "",
+             f"  {'joint':10s} {'link':>10s} {'mass kg':>9s} {'com x m':>9s} {'Izz@com':>10s}"
+             f" {'|tau| max':>10s} {'|dtheta| max':>12s}"]
+    links = {}
+    for frame in model.frames:
+        if frame.type == pin.FrameType.BODY:
+            links.setdefault(frame.parentJoint, frame.name)
+    for j in range(1, model.njoints):
+        inertia = model.inertias[j]
+        lines.append(
+            f"  {model.names[j]:10s} {links[j]:>10s} {inertia.mass:9.5f} {inertia.lever[0]:9.5f} "
+            f"{inertia.inertia[2, 2]:10.6f} {arm.effort_limit[j - 1]:10.4g} "
+            f"{arm.velocity_limit[j - 1]:12.4g}")
+    lines += ["  (rigid bodies as Pinocchio merged them: bar and hub, on the last one the payload "
+              "at the undeformed tip; kg, m, kg m^2, N m, rad/s)", "",
+              "  flexible link (clamped-free Euler-Bernoulli beam, tip mass):",
+              f"    L = {beam.length:g} m, EI = {beam.flexural_rigidity:.6g} N m^2, "
+              f"rho*A = {beam.mass_per_length:.6g} kg/m, beam mass = {beam.mass:.6g} kg",
+              f"    payload m_p = {beam.tip_mass:g} kg (mu = {beam.mass_ratio:.4f}), "
+              f"damping ratio = {beam.damping_ratio:g}",
+              "",
+              f"  {'mode':>6s} {'beta L':>10s} {'omega rad/s':>12s} {'f Hz':>9s} {'a_j kg':>9s} "
+              f"{'b_j kg m':>9s} {'Mphi_jj kg':>11s}"]
+    for j in range(arm.n_modes):
+        omega = beam.natural_frequencies[j]
+        lines.append(f"  {j + 1:6d} {beam.eigenvalues[j]:10.6f} {omega:12.4f} "
+                     f"{omega / (2 * np.pi):9.4f} {beam.a[j]:9.5f} {beam.b[j]:9.5f} "
+                     f"{beam.modal_mass[j, j]:11.5f}")
+    theta0 = np.zeros(arm.n_joints)
+    lines += ["", f"  stretched tip sigma(0) = {np.array2string(arm.rigid_tip(theta0), precision=4)}"
+              f" m, total rigid mass {sum(i.mass for i in model.inertias[1:]):.5f} kg"]
+    return "\n".join(lines)
+
+
+def _cmd_model(args: argparse.Namespace) -> int:
+    path = Path(args.urdf) if args.urdf else bundled_model("paper_arm")
+    arm = FlexibleArm.from_urdf(path, n_modes=args.modes)
+    print(_describe(arm))
+    return 0
+
+
+def _cmd_urdf(args: argparse.Namespace) -> int:
+    params = ArmParameters.from_toml(args.params)
+    out = Path(args.output) if args.output else Path(args.params).with_suffix(".urdf")
+    write_urdf(params, out)
+    print(f"wrote {out} ({len(params.links)} links, flexible '{params.link_names[-1]}')")
+    return 0
+
+
+def _progress(quiet: bool) -> Callable[[str], None] | None:
+    """Progress lines on stderr (flushed at once: a run can take minutes), or none."""
+    if quiet:
+        return None
+
+    def say(line: str) -> None:
+        print(line, file=sys.stderr, flush=True)
+
+    return say
+
+
+def _folder(path: Path) -> Path:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the folder {path}: {exc.strerror or exc}") from None
+    return path
+
+
+def _check(args: argparse.Namespace) -> None:
+    """Options checked before a solve that may take minutes, not after it."""
+    if not 0.0 < args.tol < 1.0:
+        raise InputError(f"--tol must lie in (0, 1), got {args.tol:g}")
+    if not (np.isfinite(args.magnification) and args.magnification > 0.0):
+        raise InputError(f"--magnification must be a positive number, got {args.magnification:g}")
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from ..paper.reproduction import reproduce  # matplotlib is imported only by the verbs that draw
+
+    _check(args)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)  # said below, once per case
+        results = reproduce(args.out, cases=args.cases, tol=args.tol, html=not args.no_html,
+                            progress=_progress(args.quiet), n_modes=args.modes,
+                            magnification=args.magnification, formulation=args.formulation)
+    for entry in results["cases"]:
+        k, status = entry["case"], entry["status"]
+        if "metrics" in entry:
+            m = entry["metrics"]
+            tracking = (f", max tracking error {m['max_tracking_error_mm']:.2f} mm"
+                        if "max_tracking_error_mm" in m else "")
+            print(f"case {k}: {status}, J = {m['cost']:.6g}, max |delta| "
+                  f"{m['max_deflection_mm']:.3f} mm{tracking}, branch {m['branch']} "
+                  f"({entry['seconds']:.1f} s)")
+        else:
+            print(f"case {k}: {status} ({' '.join(entry['reason'].split())})")
+    out = Path(args.out)
+    print(f"wrote {out / 'results.md'} and {out / 'results.json'} ({results['seconds']:.1f} s)")
+    for entry in results["cases"]:
+        if entry["case"] in results["not_converged"]:
+            print(f"pinflex reproduce: case {entry['case']} did not converge: "
+                  f"{' '.join(entry['reason'].split())}", file=sys.stderr)
+    return 0 if results["converged"] else 1
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from ..viz.plots import save_figures
+
+    _check(args)
+    path = Path(args.problem)
+    problem = read_problem(path)
+    print(f"{path}: {problem.describe()}")
+    if args.check:
+        return 0
+    out = _folder(Path(args.out) if args.out else path.parent / path.stem)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)  # said below
+        guess = None
+        if args.direct:
+            direct = solve_direct(problem, 100)
+            print(direct.summary())
+            guess = direct if direct.converged else None
+        solution = solve(problem, tol=args.tol, branches=not args.single_branch,
+                         progress=_progress(args.quiet), guess=guess)
+    npz = solution.save(out / path.stem)
+    written = [npz, npz.with_suffix(".json"), *save_figures(solution, out)]
+    if not args.no_html:
+        written.append(export_html(solution, out / f"{path.stem}.html",
+                                   magnification=args.magnification))
+    print(solution.summary())
+    print(f"wrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
+    if not solution.converged:
+        reason = solution.diagnostics.get("failure", "solve reported no reason")
+        print(f"pinflex solve: not converged (the files say so): {' '.join(reason.split())}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def _grid_option(text: str) -> tuple[str, list[float]]:
+    """'w_phi=1,10,100': a weight's name and its values."""
+    name, sep, values = text.partition("=")
+    try:
+        numbers = [float(v) for v in values.split(",") if v.strip()]
+    except ValueError:
+        numbers = []
+    if not sep or not name.strip() or not numbers:
+        raise argparse.ArgumentTypeError(f"not a weight and its values: {text!r} (e.g. "
+                                         "w_phi=1,10,100)")
+    return name.strip(), numbers
+
+
+def _sweep_weights(args: argparse.Namespace, problem) -> dict | list:
+    """The weight sets of 'pinflex sweep': --grid options, or a TOML file holding a [grid]
+    table (weight = [values]) or [[points]] (one table of weights each)."""
+    import tomllib
+
+    if args.points and args.grid:
+        raise InputError("give either --grid or --points, not both")
+    if args.grid:
+        grid: dict[str, list[float]] = {}
+        for name, values in args.grid:
+            if name in grid:
+                raise InputError(f"--grid {name} given twice")
+            grid[name] = values
+        return grid
+    if not args.points:
+        raise InputError("no weights to sweep: give --grid w_phi=1,10,100 (repeatable) or "
+                         "--points FILE.toml")
+    path = Path(args.points)
+    try:
+        table = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML: {exc}") from None
+    if ("grid" in table) == ("points" in table):
+        raise InputError(f"{path}: needs exactly one of a [grid] table or [[points]] tables")
+    if "grid" in table:
+        grid = table["grid"]
+        if not isinstance(grid, dict) or not all(isinstance(v, list) for v in grid.values()):
+            raise InputError(f"{path}: [grid] maps each weight to a list of values")
+        return grid
+    kind = problem.weights_type
+    points = table["points"]
+    if not isinstance(points, list) or not all(isinstance(p, dict) for p in points):
+        raise InputError(f"{path}: [[points]] must be tables of weights")
+    base = vars(problem.weights)
+    try:
+        return [kind(**dict(base, **point)) for point in points]
+    except TypeError as exc:
+        raise InputError(f"{path}: a point names an unknown weight ({exc}); {kind.__name__} has "
+                         f"{', '.join(base)}") from None
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from ..model.arm import load_paper_arm
+    from ..paper.cases import paper_case
+    from .sweeps import DEFAULT_OBJECTIVES, OBJECTIVES, sweep, weight_points
+
+    if not 0.0 < args.tol < 1.0:
+        raise InputError(f"--tol must lie in (0, 1), got {args.tol:g}")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be a positive integer, got {args.workers}")
+    objectives = tuple(o.strip() for o in args.objectives.split(",")) if args.objectives \
+        else DEFAULT_OBJECTIVES
+    for name in (*objectives, args.x, args.y):
+        if name is not None and name not in OBJECTIVES:
+            raise InputError(f"unknown measure {name!r}: expected one of {', '.join(OBJECTIVES)}")
+    if (args.problem is None) == (args.case is None):
+        raise InputError("give a problem file or --case K (not both)")
+    if args.problem is not None:
+        if args.modes is not None:
+            raise InputError("--modes goes with --case (a problem file sets its arm's n_modes)")
+        problem = read_problem(args.problem)
+        default_out = Path(args.problem).parent / f"{Path(args.problem).stem}-sweep"
+    else:
+        if args.case not in PAPER_CASES:
+            raise InputError(f"the paper has cases 1 to 8, got {args.case}")
+        if args.modes is not None and args.modes < 1:
+            raise InputError(f"--modes must be a positive integer, got {args.modes}")
+        arm = load_paper_arm() if args.modes is None else load_paper_arm(n_modes=args.modes)
+        problem = paper_case(args.case, arm)
+        default_out = Path(f"case{args.case}-sweep")
+    weights = _sweep_weights(args, problem)
+    weight_points(problem, weights)  # checked before anything is printed or solved
+    out = _folder(Path(args.out) if args.out else default_out)
+    print(f"{problem.describe()}")
+    result = sweep(problem, weights, out=out, tol=args.tol, resume=not args.restart,
+                   progress=_progress(args.quiet), objectives=objectives,
+                   branches=not args.single_branch, max_workers=args.workers)
+    plot = result.save_plot(out / "tradeoff.png", x=args.x, y=args.y)
+    print(result.table())
+    print(f"Pareto set ({', '.join(objectives)}): points "
+          f"{', '.join(str(i) for i in result.pareto) or 'none'}")
+    print(f"wrote {out / 'sweep.jsonl'}, {out / 'points'}/ and {plot} ({result.seconds:.1f} s)")
+    for record in result.failed:
+        print(f"pinflex sweep: point {record['index']} ({_weights_line(record['weights'])}) "
+              f"failed: {' '.join(str(record['reason']).split())}", file=sys.stderr)
+    return 0 if result.converged else 1
+
+
+def _weights_line(weights: dict) -> str:
+    return ", ".join(f"{name}={value:g}" for name, value in weights.items())
+
+
+def _cmd_animate(args: argparse.Namespace) -> int:
+    path = Path(args.solution)
+    try:
+        solution = load_solution(path)
+    except (KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, PinflexError):
+            raise
+        raise InputError(f"{path} is not a pinflex solution (or of another version): "
+                         f"{type(exc).__name__}: {exc}") from None
+    out = Path(args.output) if args.output else path.with_suffix(".html")
+    page = export_html(solution, out, magnification=args.magnification, fps=args.fps)
+    verdict = "" if solution.converged else "; the solution did NOT converge"
+    print(f"wrote {page} ({solution.t[-1] - solution.t[0]:g} s at {args.fps:g} fps, deflection "
+          f"magnified {args.magnification:g} times{verdict})")
+    return 0
+
+
+def _case_list(text: str) -> tuple[int, ...]:
+    """'1,2,4' or '1-4,6': the paper's case numbers, in order."""
+    cases: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        try:
+            if "-" in part:
+                first, last = (int(v) for v in part.split("-"))
+                numbers = list(range(first, last + 1))
+            else:
+                numbers = [int(part)]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a list of case numbers: {text!r} (e.g. 1,2,4 "
+                                             "or 1-4)") from None
+        for k in numbers:
+            if k not in PAPER_CASES:
+                raise argparse.ArgumentTypeError(f"the paper has cases 1 to 8, got {k}")
+            if k not in cases:
+                cases.append(k)
+    if not cases:
+        raise argparse.ArgumentTypeError("no case given")
+    return tuple(cases)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="pinflex",
+        description="Dynamics and optimal trajectories of flexible redundant planar arms.")
+    parser.add_argument("--version", action="version",
+                        version=f"pinflex {__import__('pinflex').__version__} (pinocchio "
+                                f"{pin.__version__})")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    rep = sub.add_parser(
+        "reproduce", help="solve the paper's cases and compare them with its figures",
+        description="Solve the paper's cases (1-4 point to point, 5-8 the path problem) into one "
+                    "folder: each case's solution (case<k>.npz/.json), its figures "
+                    "(figures/*.png, and the cases of each example overlaid), an HTML animation "
+                    "per case, results.json with each case's measures and results.md with them "
+                    "beside the paper's. A case whose problem cannot be built is recorded as not "
+                    "available. Progress on stderr; exit status 1 if a case did not converge.")
+    rep.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
+                     help=f"folder to write (created; default ./{DEFAULT_OUT})")
+    rep.add_argument("--cases", type=_case_list, default=PAPER_CASES, metavar="LIST",
+                     help="the cases to solve, e.g. 1,2,4 or 1-4 (default: all, 1-8)")
+    rep.add_argument("--tol", type=float, default=1e-6,
+                     help="solve_bvp tolerance of the final solve (default 1e-6)")
+    rep.add_argument("--modes", type=int, default=None, metavar="M",
+                     help="assumed modes of the paper arm's beam (default: the bundled arm's 2)")
+    rep.add_argument("--formulation", choices=FORMULATIONS, default="constrained",
+                     help="of the path cases 5-8: 'constrained', the paper's (the rigid tip held "
+                          "on the path, from 0.05 rad along the arc: its start is singular), or "
+                          "'elastic' (the elastic tip tracked in the cost, no constraint); "
+                          "default constrained")
+    rep.add_argument("--no-html", action="store_true", help="write no HTML animations")
+    rep.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
+                     help=f"deflection magnification in the animations (default "
+                          f"{DEFAULT_MAGNIFICATION:g})")
+    rep.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    rep.set_defaults(run=_cmd_reproduce)
+
+    sol = sub.add_parser(
+        "solve", help="solve a problem described in a TOML file",
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=PROBLEM_FILE_HELP,
+        description="Solve the optimal-control problem described in PROBLEM.toml and write the\n"
+                    "solution (.npz/.json), its figures (.png) and an HTML animation. Exit status\n"
+                    "1 if the solve did not converge (the files are written all the same and say\n"
+                    "so), 2 for an error in the file.")
+    sol.add_argument("problem", metavar="PROBLEM.toml", help="the problem file")
+    sol.add_argument("--out", metavar="DIR",
+                     help="folder to write (default: beside the file, named after it)")
+    sol.add_argument("--tol", type=float, default=1e-6,
+                     help="solve_bvp tolerance of the final solve (default 1e-6)")
+    sol.add_argument("--no-html", action="store_true", help="write no HTML animation")
+    sol.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
+                     help=f"deflection magnification in the animation (default "
+                          f"{DEFAULT_MAGNIFICATION:g})")
+    sol.add_argument("--single-branch", action="store_true",
+                     help="solve from the goal's own inverse kinematics only (goal_angles, or the "
+                          "one nearest the start) instead of one guess per elbow branch: faster, "
+                          "but it may miss the cheapest optimum")
+    sol.add_argument("--direct", action="store_true",
+                     help="start Pontryagin's solver from the direct solution (Hermite-Simpson "
+                          "on 100 intervals, IPOPT) of the problem's own guess, instead of the "
+                          "cheapest of one per elbow branch (the default)")
+    sol.add_argument("--check", action="store_true",
+                     help="read and check the file, print the problem it describes, and stop")
+    sol.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    sol.set_defaults(run=_cmd_solve)
+
+    swp = sub.add_parser(
+        "sweep", help="solve a problem over a grid or a list of weight sets",
+        description="Solve a problem (a TOML file, or the paper's --case K) for each weight set "
+                    "of a grid (--grid, repeatable: the product of the values) or of a list "
+                    "(--points FILE.toml: a [grid] table of weight = [values], or [[points]] "
+                    "tables), in parallel, neighbouring weights warm-starting each other. "
+                    "Writes DIR/sweep.jsonl (one line per finished point), DIR/points/ (each "
+                    "solution) and DIR/tradeoff.png; prints each point's measures and the Pareto "
+                    "set. Rerun the same command to resume an interrupted sweep. Exit status 1 "
+                    "if a point failed (the others are kept), 2 for an error in the input.")
+    swp.add_argument("problem", nargs="?", metavar="PROBLEM.toml",
+                     help="the problem file (see 'pinflex solve -h'); or --case")
+    swp.add_argument("--case", type=int, metavar="K", help="the paper's case K (1-8) instead")
+    swp.add_argument("--modes", type=int, default=None, metavar="M",
+                     help="with --case: assumed modes of the paper arm (default 2)")
+    swp.add_argument("--grid", type=_grid_option, action="append", default=[], metavar="W=V,V,..",
+                     help="a weight and its values, e.g. --grid w_phi=1,10,100 (repeatable; the "
+                          "weights not given keep the problem's)")
+    swp.add_argument("--points", metavar="FILE.toml", help="the weight sets from a TOML file")
+    swp.add_argument("--out", metavar="DIR", help="folder to write (default: beside the file, "
+                                                   "<name>-sweep, or ./case<K>-sweep)")
+    swp.add_argument("--tol", type=float, default=1e-6,
+                     help="solve_bvp tolerance of each final solve (default 1e-6)")
+    swp.add_argument("--workers", type=int, default=None, metavar="N",
+                     help="processes (default: the CPUs, at most 4)")
+    swp.add_argument("--objectives", metavar="A,B,..",
+                     help="the measures of the Pareto set, minimised (default "
+                          "peak_deflection_mm,torque_energy,peak_speed_rad_s)")
+    swp.add_argument("--x", metavar="MEASURE", help="the plot's x axis (default the first objective)")
+    swp.add_argument("--y", metavar="MEASURE", help="the plot's y axis (default the second)")
+    swp.add_argument("--restart", action="store_true",
+                     help="start afresh instead of resuming the sweep found in DIR")
+    swp.add_argument("--single-branch", action="store_true",
+                     help="cold starts from the goal's own inverse kinematics only (faster)")
+    swp.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    swp.set_defaults(run=_cmd_sweep)
+
+    anim = sub.add_parser(
+        "animate", help="write a saved solution as an HTML animation",
+        description="Write a solution saved by pinflex (SOLUTION.npz with its .json, as "
+                    "'pinflex solve' and 'pinflex reproduce' write them) as a self-contained "
+                    "HTML page animating the arm (meshcat's viewer, no server needed).")
+    anim.add_argument("solution", metavar="SOLUTION[.npz|.json]", help="the saved solution")
+    anim.add_argument("-o", "--output", metavar="OUT.html",
+                      help="page to write (default: beside the solution, .html)")
+    anim.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
+                      help=f"factor on the beam's deflection in the drawing (default "
+                           f"{DEFAULT_MAGNIFICATION:g})")
+    anim.add_argument("--fps", type=float, default=30.0,
+                      help="keyframes per second of motion time (default 30)")
+    anim.set_defaults(run=_cmd_animate)
+
+    model = sub.add_parser("model", help="print an arm's joints, masses, beam data and frequencies",
+                           description="Print an arm's joints, masses, beam data and natural "
+                                       "frequencies (the bundled paper arm by default).")
+    model.add_argument("urdf", nargs="?", help="URDF with a <pinflex> element (default: the "
+                                               "bundled paper arm)")
+    model.add_argument("--modes", type=int, default=None,
+                       help="number of assumed modes (default: the file's)")
+    model.set_defaults(run=_cmd_model)
+
+    urdf = sub.add_parser("urdf", help="write an arm's URDF from a TOML parameter table",
+                          description="Write an arm's URDF (with its <pinflex> element) from a "
+                                      "TOML parameter table; see models/*.toml.")
+    urdf.add_argument("params", help="parameter table (.toml)")
+    urdf.add_argument("-o", "--output", help="URDF to write (default: beside the table)")
+    urdf.set_defaults(run=_cmd_urdf)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except PinflexError as exc:
+        message = " ".join(str(exc).split())  # one line, whatever the exception holds
+        print(f"pinflex {args.command}: error: {message}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"pinflex {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

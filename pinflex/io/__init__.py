@@ -1,0 +1,1 @@
+"""Problems as plain data (JSON) and back."""

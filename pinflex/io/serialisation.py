@@ -1,0 +1,124 @@
+"""Problems as plain data (JSON) and back: the problem kinds pinflex writes, by a table.
+
+A description names the arm by its URDF path (rebuilt from the file, so a reader needs it at the
+same path), the ends as the user gave them, the weights by the paper's names and the limits;
+:func:`problem_from_dict` rebuilds the same problem. A problem with parts no kind describes (a
+user's own cost term, say) is refused rather than written without them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..model.arm import FlexibleArm
+from ..ocp.ends import Joints, Tip
+from ..ocp.path_constrained import PathConstrained
+from ..ocp.path_tracking import PathTracking
+from ..ocp.paths import path_from_dict
+from ..ocp.point_to_point import PointToPoint
+from ..ocp.problem import Problem
+
+__all__ = ["problem_from_dict", "problem_to_dict"]
+
+
+def problem_to_dict(problem: Problem) -> dict:
+    """A plain description of ``problem`` from which :func:`problem_from_dict` rebuilds it."""
+    writer = _WRITERS.get(problem.kind)
+    names = set(problem.costs.weights)
+    if writer is None or problem.weights_type is None or \
+            names != set(problem.weights_type.TERMS.values()):
+        raise InputError(f"this problem ({type(problem).__name__} with cost terms "
+                         f"{sorted(names)}) has no file description: only the point-to-point "
+                         "and path problems with their own terms are written")
+    return {"kind": problem.kind, "arm": _arm_to_dict(problem.arm), **writer(problem),
+            "weights": vars(problem.weights).copy(), "goal_angles": problem.goal.theta.tolist(),
+            **_limits_to_dict(problem)}
+
+
+def problem_from_dict(description: dict) -> Problem:
+    """The problem a :func:`problem_to_dict` description stands for."""
+    kind = description.get("kind", "point_to_point")
+    if kind not in _READERS:
+        raise InputError(f"unknown problem kind {kind!r}: expected one of {sorted(_READERS)}")
+    return _READERS[kind](description)
+
+
+def _arm_to_dict(arm: FlexibleArm) -> dict:
+    return {"urdf": str(Path(arm.source).resolve()), "n_modes": arm.n_modes,
+            "damping_ratio": arm.beam.damping_ratio, "gravity": arm.gravity.tolist()}
+
+
+def _arm_from_dict(arm_info: dict) -> FlexibleArm:
+    return FlexibleArm.from_urdf(arm_info["urdf"], n_modes=arm_info["n_modes"],
+                                 damping_ratio=arm_info["damping_ratio"],
+                                 gravity=tuple(arm_info["gravity"]))
+
+
+def _limits_to_dict(problem: Problem) -> dict:
+    torque, speed = problem.torque_limit, problem.speed_limit
+    return {"torque_limit": None if torque is None else torque.tolist(),
+            "torque_smoothing": problem.torque_smoothing,
+            "speed_limit": None if speed is None else speed.tolist(),
+            "speed_barrier": problem.speed_barrier, "speed_penalty": problem.speed_penalty}
+
+
+def _limits_from_dict(description: dict) -> dict:
+    return {"torque_limit": description.get("torque_limit"),
+            "torque_smoothing": description.get("torque_smoothing", 0.0),
+            "speed_limit": description.get("speed_limit"),
+            "speed_barrier": description.get("speed_barrier", 1e-3),
+            "speed_penalty": description.get("speed_penalty", 1e3)}
+
+
+def _end_to_dict(target: Tip | Joints) -> dict:
+    if isinstance(target, Tip):
+        return {"tip": [target.x, target.y]}
+    return {"joints": list(target.angles)}
+
+
+def _end_from_dict(value: dict) -> Tip | Joints:
+    if "tip" in value:
+        return Tip(*value["tip"])
+    return Joints(*value["joints"])
+
+
+def _point_to_point(description: dict) -> Problem:
+    return PointToPoint(_arm_from_dict(description["arm"]), _end_from_dict(description["start"]),
+                        _end_from_dict(description["goal"]), description["duration"],
+                        PointToPoint.weights_type(**description["weights"]),
+                        goal_angles=np.array(description["goal_angles"]),
+                        **_limits_from_dict(description))
+
+
+def _path_tracking(description: dict) -> Problem:
+    return PathTracking(_arm_from_dict(description["arm"]), path_from_dict(description["path"]),
+                        PathTracking.weights_type(**description["weights"]),
+                        goal_angles=np.array(description["goal_angles"]),
+                        **_limits_from_dict(description))
+
+
+def _path_constrained(description: dict) -> Problem:
+    return PathConstrained(_arm_from_dict(description["arm"]),
+                           path_from_dict(description["path"]),
+                           PathConstrained.weights_type(**description["weights"]),
+                           goal_angles=np.array(description["goal_angles"]),
+                           constraint_rate=description["constraint_rate"],
+                           regularisation=description["regularisation"])
+
+
+_WRITERS: dict[str, Callable[[Problem], dict]] = {
+    "point_to_point": lambda p: {"start": _end_to_dict(p.start.target),
+                                 "goal": _end_to_dict(p.goal.target), "duration": p.duration},
+    "path_tracking": lambda p: {"path": p.reference_path.to_dict()},
+    "path_constrained": lambda p: {"path": p.reference_path.to_dict(),
+                                   "constraint_rate": p.constraints.path.rate,
+                                   "regularisation": p.constraints.path.regularisation},
+}
+_READERS: dict[str, Callable[[dict], Problem]] = {
+    "point_to_point": _point_to_point, "path_tracking": _path_tracking,
+    "path_constrained": _path_constrained,
+}

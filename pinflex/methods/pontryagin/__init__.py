@@ -1,0 +1,15 @@
+"""Pontryagin's principle: a problem's canonical system (:class:`Pontryagin`) and its
+boundary-value solve by scipy's ``solve_bvp`` (:mod:`.canonical`)."""
+
+from .canonical import (
+    BVPResult,
+    CanonicalProblem,
+    CanonicalSystem,
+    default_workers,
+    rate_scale,
+    solve_canonical,
+)
+from .transcription import Pontryagin
+
+__all__ = ["BVPResult", "CanonicalProblem", "CanonicalSystem", "Pontryagin", "default_workers",
+           "rate_scale", "solve_canonical"]

@@ -1,0 +1,145 @@
+r"""A problem as Pontryagin's canonical system: the transcription that :mod:`.canonical` solves.
+
+For a :class:`pinflex.Problem` with state x = [theta, phi, dtheta, dphi], f = [dq, u, R1(x, u)]
+and running cost Omega(x, tau, t) = w_tau |tau|^2 + (terms free of tau), the minimiser of
+H = Omega + lambda^T f over tau is the one its constraints call for
+(:func:`~.minimisers.minimiser_for`), and at fixed tau the costate equation is
+
+.. math::  \dot\lambda = -\partial H/\partial x = -\big(\partial\Omega/\partial x
+           + [0, 0, \lambda_\theta, \lambda_\phi] + R1_x^T \lambda_{\dot\phi} - R2_x^T p
+           + K^T \mu\big),
+
+p the torque's price in H (g, or g + B_u^-1 zeta^T mu on a path), K = dc/dx the path
+constraint's and mu its multiplier (docs/model.md, section 7). A speed limit enters as the
+barrier term :class:`~.barrier.SpeedBarrier` of the running cost. The boundary conditions are
+the ends' own (:meth:`pinflex.ocp.ends.End.conditions`). The costate columns of the Jacobian are
+exact: for fixed x the right-hand side depends on lambda only through the minimiser, and R1_x,
+R2_x and K are affine in u, so N + 1 derivative passes (at u* and u* + e_j) give every column.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import InputError
+from ...ocp.evaluation import Evaluation
+from ...ocp.problem import Problem
+from .barrier import SpeedBarrier
+from .canonical import CanonicalProblem
+from .minimisers import _select, minimiser_for
+
+__all__ = ["Pontryagin"]
+
+
+class Pontryagin(CanonicalProblem):
+    """The canonical system of ``problem`` (a :class:`~.canonical.CanonicalProblem`). It holds
+    the evaluation buffers; the problem holds none."""
+
+    def __init__(self, problem: Problem) -> None:
+        if not isinstance(problem, Problem):
+            raise InputError(f"Pontryagin's principle takes a pinflex problem, got "
+                             f"{type(problem).__name__}")
+        running = problem.costs
+        if problem.constraints.speed is not None:
+            running = running.with_term("speed_barrier", 1.0,
+                                        SpeedBarrier(problem.constraints.speed))
+        if not running.torque_separable:
+            names = [item.name for item in running.items if item.term.depends_on_torque
+                     and not item.term.torque_quadratic]
+            raise InputError(f"cost terms {names} depend on the torque other than as |tau|^2, "
+                             "which Pontryagin's closed-form minimiser cannot take; solve the "
+                             "problem by direct collocation (pinflex.solve_direct)")
+        self.problem, self.arm, self.running = problem, problem.arm, running
+        self.n_state, self.n_control = problem.n_state, problem.n_control
+        self.n_parameters, self.duration = problem.n_parameters, problem.duration
+        self.time_varying = problem.time_varying
+        self.data = problem.create_data()
+        self.minimiser = minimiser_for(problem, running.torque_weight, self.data)
+
+    # ------------------------------------------------------------------ the canonical system
+    def _points(self, x: np.ndarray, tau: np.ndarray | None, t: np.ndarray | None) -> Evaluation:
+        return Evaluation(self.arm, self.data, x, tau, t)
+
+    def canonical(self, x: np.ndarray, costate: np.ndarray, t: np.ndarray | None = None):
+        arm = self.arm
+        nj, nq = arm.n_joints, arm.nq
+        control = self.minimiser.control(x, costate, t)
+        at_u, constraint, zeta = self.minimiser.partials(x, control.u)
+        f = np.concatenate([x[:, nq:], control.u, at_u.ddphi], axis=1)
+        terms, gradient, _ = self.running.calc_diff(self._points(x, control.tau, t))
+        h_x = (np.einsum("kmi,km->ki", at_u.ddphi_dx, costate[:, nq + nj:])
+               - np.einsum("kji,kj->ki", at_u.tau_dx, self.minimiser.price(control, zeta)))
+        if constraint is not None:
+            h_x = h_x + np.einsum("kz,kzi->ki", control.mu, constraint)
+        h_x = h_x + gradient
+        h_x[:, nq:nq + nj] += costate[:, :nj]
+        h_x[:, nq + nj:] += costate[:, nj:nq]
+        running = sum(terms.values())
+        penalty = self.minimiser.penalty(control)
+        if penalty is not None:
+            running = running + penalty
+        return control.u, f, h_x, running
+
+    def costate_jacobian(self, x: np.ndarray, costate: np.ndarray,
+                         t: np.ndarray | None = None) -> np.ndarray:
+        """d[f; -dH/dx] / d lambda at (x, lambda), (m, 2 n_x, n_x), exactly (module docstring)."""
+        arm, minimiser = self.arm, self.minimiser
+        m, nj, nq, nx = len(x), arm.n_joints, arm.nq, self.n_state
+        lam_dphi = costate[:, nq + nj:]
+        control = minimiser.control(x, costate, t)
+        base, constraint, zeta = minimiser.partials(x, control.u)
+        du, dprice, dmu = minimiser.costate_derivatives(control, _select(control.slope_phi, arm),
+                                                        zeta)
+        price = minimiser.price(control, zeta)
+        jacobian = np.zeros((m, 2 * nx, nx))
+        jacobian[:, nq:nq + nj] = du
+        jacobian[:, nq + nj:nx] = control.slope_phi @ du
+        dh = -np.swapaxes(base.tau_dx, 1, 2) @ dprice                     # -R2_x^T dprice
+        if constraint is not None:
+            dh = dh + np.swapaxes(constraint, 1, 2) @ dmu
+        dh[:, :, nq + nj:] += np.swapaxes(base.ddphi_dx, 1, 2)            # R1_x^T d lam_dphi
+        for j in range(nj):
+            shifted = control.u.copy()
+            shifted[:, j] += 1.0
+            other, other_constraint, _ = minimiser.partials(x, shifted)
+            slope = (np.einsum("kmi,km->ki", other.ddphi_dx - base.ddphi_dx, lam_dphi)
+                     - np.einsum("kni,kn->ki", other.tau_dx - base.tau_dx, price))
+            if constraint is not None:
+                slope = slope + np.einsum("kz,kzi->ki", control.mu, other_constraint - constraint)
+            dh += slope[:, :, None] * du[:, j][:, None, :]
+        dh[:, nq:nq + nj, :nj] += np.eye(nj)                             # lambda_theta
+        dh[:, nq + nj:, nj:nq] += np.eye(arm.n_modes)                    # lambda_phi
+        jacobian[:, nx:] = -dh
+        return jacobian
+
+    def boundary_residual(self, x0, costate0, x1, costate1, parameters):
+        problem = self.problem
+        split = problem.start.n_multipliers
+        return np.concatenate([
+            problem.start.conditions(self.arm, self.data, x0, costate0, parameters[:split]),
+            problem.goal.conditions(self.arm, self.data, x1, costate1, parameters[split:])])
+
+    # ------------------------------------------------------------------ along a trajectory
+    def cost_terms(self, x: np.ndarray, tau: np.ndarray,
+                   t: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """The running cost's weighted terms along a trajectory, each (m,), recomputed from tau
+        (with the constraint's regularisation 'path_penalty' where there is one)."""
+        terms = self.running.calc(self._points(x, tau, t))
+        terms.update(self.minimiser.cost_terms(x, tau, t))
+        return terms
+
+    def hamiltonian_at(self, x: np.ndarray, u: np.ndarray, costate: np.ndarray,
+                       t: np.ndarray | None = None) -> np.ndarray:
+        """H(x, u, lambda) = Omega + lambda^T f for any joint accelerations u, (m,): straight
+        from R1 and R2, independent of the minimisation in :meth:`canonical`."""
+        ddphi, tau = self.arm.acceleration_control_batch(x, u, self.data)
+        f = np.concatenate([x[:, self.arm.nq:], u, ddphi], axis=1)
+        running = sum(self.cost_terms(x, tau, t).values())
+        return running + np.sum(costate * f, axis=1)
+
+    def hamiltonian_time_partial(self, x: np.ndarray, costate: np.ndarray,
+                                 t: np.ndarray) -> np.ndarray:
+        """dH/dt at fixed x, lambda, u (and mu), (m,): the running cost's and the constraint's."""
+        return (self.running.time_partial(self._points(x, None, t))
+                + self.minimiser.time_partial(x, costate, t))
+

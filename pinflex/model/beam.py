@@ -1,0 +1,386 @@
+r"""Assumed-mode Euler-Bernoulli beam: the flexible last link.
+
+The link is a uniform beam of length :math:`L`, clamped at its hub (frame N's origin)
+and free at the tip, where it carries a point payload of mass :math:`m_p`. Its
+transverse deflection along frame N's y axis is expanded on the beam's own
+eigenfunctions (MODEL.md section 4),
+
+.. math::  w(x, t) = \sum_j \psi_j(x)\, \phi_j(t), \qquad \psi_j(L) = 1,
+
+so that the tip deflection is :math:`\delta = \sum_j \phi_j` (metres). With
+:math:`s = \beta L` and :math:`\mu = m_p / (\rho A L)` the frequency equation is
+
+.. math::  1 + \cos s \cosh s + \mu s (\cos s \sinh s - \sin s \cosh s) = 0,
+           \qquad \omega = \beta^2 \sqrt{EI / \rho A}.
+
+Everything here is a constant of the beam, computed once when the beam is built
+(roots, mode shapes, shape integrals); nothing depends on the arm's state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.polynomial.legendre import leggauss
+from scipy.optimize import brentq
+
+from ..errors import ModelError
+
+__all__ = ["EulerBernoulliBeam"]
+
+
+def _frequency_function(s: float, mu: float) -> float:
+    """Frequency equation divided by cosh(s), so that it stays finite for large s."""
+    return 1.0 / math.cosh(s) + math.cos(s) + mu * s * (math.cos(s) * math.tanh(s) - math.sin(s))
+
+
+def _eigenvalues(mu: float, n_modes: int) -> np.ndarray:
+    """The first ``n_modes`` roots s_j = beta_j L of the clamped-free frequency equation."""
+    # Root j lies below (j + 1/2) pi for any tip mass; scan a grid finer than the
+    # root spacing (about pi) and polish each sign change with Brent's method.
+    grid = np.linspace(1e-9, (n_modes + 1.0) * np.pi, 64 * (n_modes + 1) + 1)
+    values = np.array([_frequency_function(s, mu) for s in grid])
+    roots = []
+    for lo, hi, f_lo, f_hi in zip(grid[:-1], grid[1:], values[:-1], values[1:]):
+        if f_lo * f_hi < 0.0:
+            roots.append(brentq(_frequency_function, lo, hi, args=(mu,), xtol=1e-15, rtol=1e-15))
+            if len(roots) == n_modes:
+                break
+    return np.array(roots)
+
+
+# ---------------------------------------------------------------------------------------------
+# The beam in the moving frame of its hub
+# ---------------------------------------------------------------------------------------------
+# The beam is clamped in frame N, whose motion enters through six numbers, all in frame N's own
+# axes (Pinocchio's LOCAL convention):
+#
+#     frame_motion = [v_x, v_y, omega, a_x, a_y, domega]
+#
+# (v_x, v_y, omega) is the planar spatial velocity of the frame, (a_x, a_y, domega) its spatial
+# acceleration d/dt of those components, with gravity folded in as in Pinocchio's RNEA:
+# (a_x, a_y) = spatial linear acceleration - R_N^T g. The deformation kinetic energy
+#
+#     dT = 1/2 dphi^T Mphi dphi + dphi^T (a v_y + b omega) - omega v_x a^T phi
+#          + 1/2 omega^2 phi^T Mphi phi
+#
+# (MODEL.md section 4, exact for a line mass) gives, by Lagrange's equations, the modal rows of
+# B ddq + h and the extra wrench that frame N must exert on the deforming beam. The functions
+# below take arrays whose last axis is the component axis, so that they also run over a batch.
+
+VX, VY, OMEGA, AX, AY, DOMEGA = range(6)
+
+
+class _MovingFrameTerms:
+    """Mixin of :class:`EulerBernoulliBeam`: its dynamics in a moving, accelerating frame.
+
+    The value functions accept one state (``frame_motion`` (6,), ``phi`` (M,)) or a batch
+    (``(m, 6)``, ``(m, M)``); ``frame_motion.T`` unpacks either into its six components. They
+    are written with few NumPy calls because they run once per state in the solver's loop.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    modal_mass: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
+    _inverse_terms: tuple[np.ndarray, ...]  # Mphi^-1 a, Mphi^-1 b, (Mphi^-1 K)^T, (Mphi^-1 D)^T
+
+    def modal_residual(self, frame_motion: np.ndarray, phi: np.ndarray, dphi: np.ndarray,
+                       ddphi: np.ndarray) -> np.ndarray:
+        """The modal rows of B ddq + h (N), shape (..., M):
+
+        Mphi ddphi + a (a_y + omega v_x) + b domega - omega^2 Mphi phi + K phi + D dphi.
+        """
+        vx, _, omega, _, ay, domega = frame_motion.T
+        drive = np.asarray(ay + omega * vx)[..., None]
+        return ((ddphi - np.asarray(omega * omega)[..., None] * phi) @ self.modal_mass
+                + drive * self.a + np.asarray(domega)[..., None] * self.b
+                + phi @ self.stiffness + dphi @ self.damping)
+
+    def modal_acceleration(self, frame_motion: np.ndarray, phi: np.ndarray,
+                           dphi: np.ndarray) -> np.ndarray:
+        """ddphi (m/s^2, shape (..., M)) that zeroes :meth:`modal_residual`: the paper's R1."""
+        vx, _, omega, _, ay, domega = frame_motion.T
+        inv_a, inv_b, inv_k_t, inv_d_t = self._inverse_terms
+        return (np.asarray(omega * omega)[..., None] * phi - phi @ inv_k_t - dphi @ inv_d_t
+                - np.asarray(ay + omega * vx)[..., None] * inv_a
+                - np.asarray(domega)[..., None] * inv_b)
+
+    def modal_acceleration_derivatives(self, frame_motion: np.ndarray, phi: np.ndarray,
+                                       dphi: np.ndarray) -> tuple[np.ndarray, ...]:
+        """ddphi and its partials, for one state or a batch.
+
+        Returns (ddphi (..., M), d/dframe_motion (..., M, 6), d/dphi (..., M, M), d/ddphi (M, M)).
+        """
+        vx, _, omega, _, _, _ = frame_motion.T
+        inv_a, inv_b, inv_k_t, inv_d_t = self._inverse_terms
+        omega_, vx_ = np.asarray(omega)[..., None], np.asarray(vx)[..., None]
+        d_motion = np.zeros((*np.shape(phi), 6))
+        d_motion[..., VX] = -omega_ * inv_a
+        d_motion[..., OMEGA] = -vx_ * inv_a + 2.0 * omega_ * phi
+        d_motion[..., AY] = -inv_a
+        d_motion[..., DOMEGA] = -inv_b
+        d_phi = (omega_ * omega_)[..., None] * np.eye(len(self.a)) - inv_k_t.T
+        return self.modal_acceleration(frame_motion, phi, dphi), d_motion, d_phi, -inv_d_t.T
+
+    def frame_wrench(self, frame_motion: np.ndarray, phi: np.ndarray, dphi: np.ndarray,
+                     ddphi: np.ndarray) -> np.ndarray:
+        """Wrench (f_x, f_y, n_z) in frame N that frame N exerts on the beam's deformation, (..., 3).
+
+        It is d/dt p + ad*_nu p for the momentum p = d(dT)/d nu, gravity on the shifted mass
+        included; the rigid beam's own share is Pinocchio's. Units N, N, N m.
+        """
+        _, vy, omega, ax, _, domega = frame_motion.T
+        s0, s1 = phi @ self.a, dphi @ self.a
+        m_phi = phi @ self.modal_mass
+        fx = -domega * s0 - 2.0 * omega * s1
+        fy = ddphi @ self.a - omega * omega * s0
+        nz = (ddphi @ self.b + (omega * vy - ax) * s0 + domega * np.vecdot(m_phi, phi)
+              + 2.0 * omega * np.vecdot(m_phi, dphi))
+        return np.array((fx, fy, nz)).T
+
+    def frame_wrench_derivatives(self, frame_motion: np.ndarray, phi: np.ndarray,
+                                 dphi: np.ndarray, ddphi: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The wrench and its partials, for one state or a batch.
+
+        Returns (wrench (..., 3), d/dframe_motion (..., 3, 6), d/dphi (..., 3, M),
+        d/ddphi (..., 3, M), d/dddphi (3, M) = :attr:`frame_coupling`).
+        """
+        _, vy, omega, ax, _, domega = frame_motion.T
+        a = self.a
+        s0, s1 = phi @ a, dphi @ a
+        m_phi, m_dphi = phi @ self.modal_mass, dphi @ self.modal_mass
+        d_motion = np.zeros((*np.shape(s0), 3, 6))
+        d_motion[..., 0, OMEGA] = -2.0 * s1
+        d_motion[..., 0, DOMEGA] = -s0
+        d_motion[..., 1, OMEGA] = -2.0 * omega * s0
+        d_motion[..., 2, VY] = omega * s0
+        d_motion[..., 2, OMEGA] = 2.0 * np.vecdot(phi, m_dphi) + vy * s0
+        d_motion[..., 2, AX] = -s0
+        d_motion[..., 2, DOMEGA] = np.vecdot(phi, m_phi)
+        omega_, domega_ = np.asarray(omega)[..., None], np.asarray(domega)[..., None]
+        d_phi = np.stack([-domega_ * a, -(omega_ * omega_) * a,
+                          np.asarray(omega * vy - ax)[..., None] * a + 2.0 * domega_ * m_phi
+                          + 2.0 * omega_ * m_dphi], axis=-2)
+        d_dphi = np.stack([-2.0 * omega_ * a, np.zeros_like(m_phi), 2.0 * omega_ * m_phi], axis=-2)
+        wrench = self.frame_wrench(frame_motion, phi, dphi, ddphi)
+        return wrench, d_motion, d_phi, d_dphi, self.frame_coupling
+
+    def frame_inertia(self, phi: np.ndarray) -> np.ndarray:
+        """G(phi) (3, 3): the deformation's share of the mass matrix in frame-N velocity coordinates.
+
+        dT = 1/2 nu^T G nu + nu^T C dphi + 1/2 dphi^T Mphi dphi for nu = (v_x, v_y, omega), with
+        G = [[0, 0, -a.phi], [0, 0, 0], [-a.phi, 0, phi^T Mphi phi]] and the constant
+        C = :attr:`frame_coupling`.
+        """
+        s0 = -(phi @ self.a)
+        return np.array(((0.0, 0.0, s0), (0.0, 0.0, 0.0), (s0, 0.0, phi @ self.modal_mass @ phi)))
+
+    def frame_inertia_batch(self, phi: np.ndarray) -> np.ndarray:
+        """:meth:`frame_inertia` at many modal states: phi (m, M) -> G (m, 3, 3)."""
+        s0 = phi @ self.a
+        inertia = np.zeros((len(phi), 3, 3))
+        inertia[:, 0, 2] = inertia[:, 2, 0] = -s0
+        inertia[:, 2, 2] = np.vecdot(phi @ self.modal_mass, phi)
+        return inertia
+
+    @property
+    def frame_coupling(self) -> np.ndarray:
+        """C (3, M) = [0; a^T; b^T] (kg, kg m): the velocity coupling of frame N and the modes."""
+        return self._frame_coupling
+
+    def deformation_kinetic_energy(self, velocity: np.ndarray, phi: np.ndarray,
+                                   dphi: np.ndarray) -> float:
+        """dT (J) for the frame velocity (v_x, v_y, omega) in frame N's axes."""
+        vx, vy, omega = velocity
+        return float(0.5 * dphi @ self.modal_mass @ dphi + dphi @ (self.a * vy + self.b * omega)
+                     - omega * vx * (self.a @ phi) + 0.5 * omega**2 * (phi @ self.modal_mass @ phi))
+
+    def deformation_potential_energy(self, gravity_local: np.ndarray, phi: np.ndarray) -> float:
+        """1/2 phi^T K phi - g_y a^T phi (J), g_y the in-plane gravity along frame N's y axis."""
+        return float(0.5 * phi @ self.stiffness @ phi - gravity_local[1] * (self.a @ phi))
+
+
+@dataclass(frozen=True)
+class EulerBernoulliBeam(_MovingFrameTerms):
+    r"""A clamped-free uniform beam with a tip point mass, discretised by its own modes.
+
+    Parameters
+    ----------
+    length : float
+        L, m.
+    flexural_rigidity : float
+        EI, N m^2.
+    mass_per_length : float
+        rho A, kg/m.
+    tip_mass : float
+        m_p, kg (a point mass, no rotary inertia); 0 for a bare beam.
+    n_modes : int
+        M >= 1, number of assumed modes kept.
+    damping_ratio : float
+        zeta >= 0 of every mode: D_jj = 2 zeta omega_j Mphi_jj.
+
+    Attributes (computed once)
+    --------------------------
+    eigenvalues : (M,) array
+        s_j = beta_j L, dimensionless.
+    natural_frequencies : (M,) array
+        omega_j, rad/s, ascending.
+    a, b : (M,) arrays
+        a_j = int rhoA psi_j dx + m_p (kg); b_j = int rhoA x psi_j dx + m_p L (kg m).
+    modal_mass : (M, M) array
+        Mphi_jk = int rhoA psi_j psi_k dx + m_p (kg); diagonal for these modes.
+    stiffness : (M, M) array
+        K = diag(omega_j^2 Mphi_jj) = EI int psi_j'' psi_k'' dx, N/m.
+    damping : (M, M) array
+        D = diag(2 zeta omega_j Mphi_jj), N s/m.
+    """
+
+    length: float
+    flexural_rigidity: float
+    mass_per_length: float
+    tip_mass: float = 0.0
+    n_modes: int = 2
+    damping_ratio: float = 0.0
+
+    eigenvalues: np.ndarray = field(init=False, repr=False)
+    natural_frequencies: np.ndarray = field(init=False, repr=False)
+    a: np.ndarray = field(init=False, repr=False)
+    b: np.ndarray = field(init=False, repr=False)
+    modal_mass: np.ndarray = field(init=False, repr=False)
+    stiffness: np.ndarray = field(init=False, repr=False)
+    damping: np.ndarray = field(init=False, repr=False)
+    _sigma: np.ndarray = field(init=False, repr=False)
+    _c_growing: np.ndarray = field(init=False, repr=False)
+    _scale: np.ndarray = field(init=False, repr=False)
+    _inverse_terms: tuple = field(init=False, repr=False)
+    _frame_coupling: np.ndarray = field(init=False, repr=False)
+
+    @classmethod
+    def from_section(
+        cls,
+        length: float,
+        youngs_modulus: float,
+        density: float,
+        width: float,
+        thickness: float,
+        tip_mass: float = 0.0,
+        n_modes: int = 2,
+        damping_ratio: float = 0.0,
+    ) -> EulerBernoulliBeam:
+        """Beam of rectangular section; ``thickness`` is the in-plane (bending) size, all SI."""
+        for name, value in (("youngs_modulus", youngs_modulus), ("density", density),
+                            ("width", width), ("thickness", thickness)):
+            _require_positive(name, value)
+        return cls(
+            length=length,
+            flexural_rigidity=youngs_modulus * width * thickness**3 / 12.0,
+            mass_per_length=density * width * thickness,
+            tip_mass=tip_mass,
+            n_modes=n_modes,
+            damping_ratio=damping_ratio,
+        )
+
+    def __post_init__(self) -> None:
+        _require_positive("length", self.length)
+        _require_positive("flexural_rigidity (EI)", self.flexural_rigidity)
+        _require_positive("mass_per_length (rho*A)", self.mass_per_length)
+        if not (np.isfinite(self.tip_mass) and self.tip_mass >= 0.0):
+            raise ModelError(f"tip_mass must be >= 0 kg, got {self.tip_mass!r}")
+        if isinstance(self.n_modes, bool) or not isinstance(self.n_modes, (int, np.integer)) \
+                or self.n_modes < 1:
+            raise ModelError(f"n_modes must be an integer >= 1, got {self.n_modes!r}")
+        if not (np.isfinite(self.damping_ratio) and self.damping_ratio >= 0.0):
+            raise ModelError(f"damping_ratio must be >= 0, got {self.damping_ratio!r}")
+
+        set_ = object.__setattr__  # frozen dataclass: the derived constants are set once, here
+        mu = self.tip_mass / (self.mass_per_length * self.length)
+        s = _eigenvalues(mu, int(self.n_modes))
+        if len(s) < self.n_modes:
+            raise ModelError(f"found only {len(s)} of {self.n_modes} beam eigenvalues")
+        set_(self, "eigenvalues", s)
+        set_(self, "natural_frequencies",
+             (s / self.length) ** 2 * math.sqrt(self.flexural_rigidity / self.mass_per_length))
+
+        # psi(xi) ~ cosh xi - cos xi - sigma (sinh xi - sin xi), xi = beta x, written with
+        # decaying exponentials only so that high modes keep full precision.
+        em, e2m = np.exp(-s), np.exp(-2.0 * s)
+        denominator = 0.5 * (1.0 - e2m) + em * np.sin(s)        # e^-s (sinh s + sin s)
+        sigma = (0.5 * (1.0 + e2m) + em * np.cos(s)) / denominator
+        c_growing = (-em + np.sin(s) - np.cos(s)) / denominator  # e^s (1 - sigma)
+        set_(self, "_sigma", sigma)
+        set_(self, "_c_growing", c_growing)
+        set_(self, "_scale", np.ones_like(s))
+        set_(self, "_scale", 1.0 / self.mode_shapes(np.array([self.length]))[:, 0])
+
+        x, weights = self.quadrature()
+        psi = self.mode_shapes(x)
+        rho_a, m_p, length = self.mass_per_length, self.tip_mass, self.length
+        set_(self, "a", rho_a * psi @ weights + m_p)
+        set_(self, "b", rho_a * psi @ (weights * x) + m_p * length)
+        modal_mass = rho_a * (psi * weights) @ psi.T + m_p
+        set_(self, "modal_mass", 0.5 * (modal_mass + modal_mass.T))
+        m_diag = np.diag(self.modal_mass)
+        set_(self, "stiffness", np.diag(self.natural_frequencies**2 * m_diag))
+        set_(self, "damping", np.diag(2.0 * self.damping_ratio * self.natural_frequencies * m_diag))
+        m_inv = np.linalg.inv(self.modal_mass)
+        set_(self, "_inverse_terms", (m_inv @ self.a, m_inv @ self.b,
+                                      (m_inv @ self.stiffness).T, (m_inv @ self.damping).T))
+        set_(self, "_frame_coupling", np.stack([np.zeros_like(self.a), self.a, self.b]))
+        for name in ("_frame_coupling", "eigenvalues", "natural_frequencies", "a", "b", "modal_mass",
+                     "stiffness", "damping"):
+            getattr(self, name).setflags(write=False)
+
+    # ------------------------------------------------------------------ shapes
+    def mode_shapes(self, x: np.ndarray, derivative: int = 0) -> np.ndarray:
+        """d^k psi_j / dx^k at the points x (m), shape (M, len(x)); k = ``derivative`` in 0..4."""
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        beta = self.eigenvalues[:, None] / self.length
+        xi = beta * x[None, :]
+        s = self.eigenvalues[:, None]
+        k = derivative
+        shift = k * np.pi / 2.0
+        value = (0.5 * self._c_growing[:, None] * np.exp(xi - s)
+                 + 0.5 * (1.0 + self._sigma[:, None]) * (-1.0) ** k * np.exp(-xi)
+                 - np.cos(xi + shift) + self._sigma[:, None] * np.sin(xi + shift))
+        return self._scale[:, None] * beta**k * value
+
+    def quadrature(self) -> tuple[np.ndarray, np.ndarray]:
+        """Gauss-Legendre nodes (m) and weights on [0, L], exact for products of two modes."""
+        nodes, weights = leggauss(40 + 12 * int(self.n_modes))
+        half = 0.5 * self.length
+        return half * (nodes + 1.0), half * weights
+
+    # --------------------------------------------------------------- derived
+    @property
+    def mass(self) -> float:
+        """Mass of the beam alone, rho A L (kg)."""
+        return self.mass_per_length * self.length
+
+    @property
+    def mass_ratio(self) -> float:
+        """mu = m_p / (rho A L)."""
+        return self.tip_mass / self.mass
+
+    def deflection(self, x: np.ndarray, phi: np.ndarray) -> np.ndarray:
+        """w(x) = sum_j psi_j(x) phi_j (m) at points x.
+
+        phi of shape (M,) gives (len(x),); phi of shape (M, k) gives (len(x), k).
+        """
+        return self.mode_shapes(x).T @ np.asarray(phi, dtype=float)
+
+    def static_tip_compliance(self) -> float:
+        """Tip deflection per unit tip force of the truncated modal model, sum_j psi_j(L)^2 / K_jj (m/N).
+
+        Tends to L^3 / (3 EI) from below as modes are added.
+        """
+        return float(np.sum(1.0 / np.diag(self.stiffness)))
+
+
+def _require_positive(name: str, value: float) -> None:
+    if not (isinstance(value, (int, float, np.floating, np.integer)) and np.isfinite(value)
+            and value > 0.0):
+        raise ModelError(f"{name} must be a positive finite number, got {value!r}")

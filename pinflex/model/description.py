@@ -1,0 +1,588 @@
+"""The arm description: parameter tables, the URDF written from them, and the ``<pinflex>`` element.
+
+A pinflex arm is an ordinary URDF (read by Pinocchio for the rigid part) plus one extension
+element, ``<pinflex>``, a child of ``<robot>``, that names the flexible link and carries its
+beam data. URDF parsers ignore unknown elements, so the file stays valid for every other tool::
+
+    <pinflex version="1">
+      <flexible_link link="link3" length="0.8" modes="2" damping_ratio="0.0">
+        <section youngs_modulus="7.1e10" density="2710" width="0.02" thickness="0.0025"/>
+        <!-- or, for any section: <section flexural_rigidity="1.849" mass_per_length="0.1355"/> -->
+        <payload link="payload"/>          <!-- optional: a point mass fixed at the beam's tip -->
+      </flexible_link>
+      <gravity xyz="0 0 -9.81"/>           <!-- optional, base frame, m/s^2; this is the default -->
+    </pinflex>
+
+Conventions the URDF must follow (checked on loading, see :mod:`pinflex.arm`):
+
+- the flexible link is the child of the last revolute joint; its frame has x along the beam;
+- its own ``<inertial>`` is the undeformed beam alone (mass rho*A*L at (L/2, 0, z)); hubs and the
+  payload are separate links on fixed joints, so that the beam's line mass is not counted twice;
+- the payload link sits at (L, 0, z) of the flexible link's frame, a point mass (zero inertia).
+
+The bundled arms are written by :func:`write_urdf` from TOML parameter tables (``models/*.toml``);
+see :class:`ArmParameters` for the table's keys.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yourdfpy
+from lxml import etree
+
+from ..errors import ModelError
+from .beam import EulerBernoulliBeam
+
+__all__ = [
+    "DEFAULT_GRAVITY",
+    "ArmParameters",
+    "FlexibleLinkDescription",
+    "LinkParameters",
+    "read_flexible_link",
+    "write_urdf",
+]
+
+DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+
+# ---------------------------------------------------------------------------------------------
+# Parameter tables
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class LinkParameters:
+    """One link: a uniform rectangular bar along its frame's x axis, and the hub at its joint.
+
+    ``thickness`` is the in-plane size (the bending direction of a flexible link), ``width``
+    the out-of-plane one; SI units. The bar's inertia about its centre is the box inertia,
+    so I_zz = m (L^2 + t^2) / 12 (MODEL.md section 3).
+    """
+
+    length: float
+    width: float
+    thickness: float
+    density: float
+    hub_mass: float
+    hub_inertia: float
+
+    @property
+    def mass(self) -> float:
+        return self.density * self.length * self.width * self.thickness
+
+    def bar_inertia(self) -> np.ndarray:
+        """3x3 inertia about the bar's centre in the link frame (x along, y in plane, z out)."""
+        m, lx, ly, lz = self.mass, self.length, self.thickness, self.width
+        return np.diag([m * (ly**2 + lz**2), m * (lx**2 + lz**2), m * (lx**2 + ly**2)]) / 12.0
+
+
+@dataclass(frozen=True)
+class ArmParameters:
+    """A planar arm of N links about +z whose last link is a flexible beam.
+
+    TOML keys (all SI; unknown keys are refused)::
+
+        name = "paper_arm"
+        gravity = [0.0, 0.0, -9.81]      # optional; along the joint axes = a horizontal arm
+        [hub]                            # default motor of every joint
+        mass = 0.2                       # kg, at the joint
+        inertia = 0.02                   # kg m^2 about the joint axis
+        [[link]]                         # one table per link, base to tip
+        length = 0.3
+        width = 0.01                     # out of plane
+        thickness = 0.015                # in plane
+        density = 2710.0
+        # hub_mass, hub_inertia          # optional per-link override of [hub]
+        [flexible]                       # the last link's beam data
+        youngs_modulus = 71e9
+        modes = 2
+        damping_ratio = 0.0
+        [payload]
+        mass = 0.25                      # point mass at the flexible link's tip
+        [limits]                         # optional, written as URDF <limit effort velocity>
+        effort = 0.06                    # N m
+        velocity = 0.5                   # rad/s
+
+    Without ``[limits]`` the joints are written as URDF ``continuous`` joints (a ``revolute`` one
+    must state both limits); one of the two left out is written as 0, which pinflex reads as
+    "no limit".
+    """
+
+    name: str
+    links: tuple[LinkParameters, ...]
+    youngs_modulus: float
+    modes: int = 2
+    damping_ratio: float = 0.0
+    payload_mass: float = 0.0
+    gravity: tuple[float, float, float] = DEFAULT_GRAVITY
+    effort_limit: float | None = None
+    velocity_limit: float | None = None
+    link_names: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        if len(self.links) < 1:
+            raise ModelError("an arm needs at least one link")
+        for i, link in enumerate(self.links, start=1):
+            for key in ("length", "width", "thickness", "density"):
+                _positive(f"link {i} {key}", getattr(link, key))
+            for key in ("hub_mass", "hub_inertia"):
+                _non_negative(f"link {i} {key}", getattr(link, key))
+        _positive("flexible youngs_modulus", self.youngs_modulus)
+        _non_negative("payload mass", self.payload_mass)
+        if not self.link_names:
+            object.__setattr__(self, "link_names",
+                               tuple(f"link{i}" for i in range(1, len(self.links) + 1)))
+        # The beam validates modes and damping with the same messages the URDF loader gives.
+        self.beam()
+
+    @property
+    def flexible_link(self) -> LinkParameters:
+        return self.links[-1]
+
+    def beam(self) -> EulerBernoulliBeam:
+        """The flexible link's beam, payload at its tip."""
+        last = self.flexible_link
+        return EulerBernoulliBeam.from_section(
+            last.length, self.youngs_modulus, last.density, last.width, last.thickness,
+            tip_mass=self.payload_mass, n_modes=self.modes, damping_ratio=self.damping_ratio)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> ArmParameters:
+        """Read a parameter table; every problem is a :class:`ModelError` naming the key."""
+        path = Path(path)
+        if not path.is_file():
+            raise ModelError(f"parameter file not found: {path}")
+        try:
+            table = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise ModelError(f"malformed TOML in {path}: {exc}") from None
+        return cls.from_dict(table, source=str(path))
+
+    @classmethod
+    def from_dict(cls, table: dict, source: str = "parameter table") -> ArmParameters:
+        _known_keys(table, {"name", "gravity", "hub", "link", "flexible", "payload", "limits"},
+                    source)
+        hub = table.get("hub", {})
+        _known_keys(hub, {"mass", "inertia"}, f"{source} [hub]")
+        hub_mass = _number(hub, "mass", f"{source} [hub]", 0.0)
+        hub_inertia = _number(hub, "inertia", f"{source} [hub]", 0.0)
+        links_table = table.get("link")
+        if not isinstance(links_table, list) or not links_table:
+            raise ModelError(f"{source}: no [[link]] tables")
+        links = []
+        for i, entry in enumerate(links_table, start=1):
+            where = f"{source} [[link]] {i}"
+            _known_keys(entry, {"length", "width", "thickness", "density", "hub_mass",
+                                "hub_inertia"}, where)
+            links.append(LinkParameters(
+                length=_number(entry, "length", where),
+                width=_number(entry, "width", where),
+                thickness=_number(entry, "thickness", where),
+                density=_number(entry, "density", where),
+                hub_mass=_number(entry, "hub_mass", where, hub_mass),
+                hub_inertia=_number(entry, "hub_inertia", where, hub_inertia),
+            ))
+        flexible = table.get("flexible")
+        if not isinstance(flexible, dict):
+            raise ModelError(f"{source}: no [flexible] table (youngs_modulus, modes, damping_ratio)")
+        _known_keys(flexible, {"youngs_modulus", "modes", "damping_ratio"}, f"{source} [flexible]")
+        payload = table.get("payload", {})
+        _known_keys(payload, {"mass"}, f"{source} [payload]")
+        limits = table.get("limits", {})
+        _known_keys(limits, {"effort", "velocity"}, f"{source} [limits]")
+        limit_values = {}
+        for key in ("effort", "velocity"):
+            if key in limits:
+                limit_values[key] = _number(limits, key, f"{source} [limits]")
+                _positive(f"{source} [limits] {key}", limit_values[key])
+        gravity = table.get("gravity", DEFAULT_GRAVITY)
+        if not (isinstance(gravity, list | tuple) and len(gravity) == 3
+                and all(isinstance(g, int | float) and not isinstance(g, bool)
+                        and math.isfinite(g) for g in gravity)):
+            raise ModelError(f"{source}: gravity must be a list of 3 finite numbers, "
+                             f"got {gravity!r}")
+        modes = flexible.get("modes", 2)
+        if not isinstance(modes, int) or isinstance(modes, bool):
+            raise ModelError(f"{source} [flexible]: modes must be an integer, got {modes!r}")
+        return cls(
+            name=str(table.get("name", "arm")),
+            links=tuple(links),
+            youngs_modulus=_number(flexible, "youngs_modulus", f"{source} [flexible]"),
+            modes=modes,
+            damping_ratio=_number(flexible, "damping_ratio", f"{source} [flexible]", 0.0),
+            payload_mass=_number(payload, "mass", f"{source} [payload]", 0.0),
+            gravity=tuple(float(g) for g in gravity),
+            effort_limit=limit_values.get("effort"),
+            velocity_limit=limit_values.get("velocity"),
+        )
+
+
+# ---------------------------------------------------------------------------------------------
+# Writing the URDF (yourdfpy) with its <pinflex> element
+# ---------------------------------------------------------------------------------------------
+
+_LINK_COLOUR = (0.55, 0.60, 0.68, 1.0)
+_FLEX_COLOUR = (0.85, 0.45, 0.15, 1.0)
+_HUB_COLOUR = (0.15, 0.15, 0.18, 1.0)
+_PAYLOAD_COLOUR = (0.80, 0.10, 0.10, 1.0)
+
+
+def _origin(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
+    transform = np.eye(4)
+    transform[:3, 3] = (x, y, z)
+    return transform
+
+
+def _material(name: str, rgba: tuple[float, ...]) -> yourdfpy.Material:
+    return yourdfpy.Material(name=name, color=yourdfpy.Color(rgba=np.array(rgba)))
+
+
+def build_urdf(params: ArmParameters) -> yourdfpy.URDF:
+    """The arm as a yourdfpy URDF (without the ``<pinflex>`` element, which yourdfpy cannot hold)."""
+    links = [yourdfpy.Link(name="base_link", visuals=[yourdfpy.Visual(
+        name="base", origin=_origin(z=-0.03),
+        geometry=yourdfpy.Geometry(cylinder=yourdfpy.Cylinder(radius=0.05, length=0.02)),
+        material=_material("hub", _HUB_COLOUR))])]
+    joints = []
+    parent, offset = "base_link", 0.0
+    # URDF's revolute joints must state effort and velocity limits; an arm without them gets
+    # continuous joints (no limit at all), which pinflex reads as revolute ones.
+    limited = params.effort_limit is not None or params.velocity_limit is not None
+    limit = (yourdfpy.Limit(effort=params.effort_limit or 0.0,
+                            velocity=params.velocity_limit or 0.0,
+                            lower=-2.0 * math.pi, upper=2.0 * math.pi) if limited else None)
+    joint_type = "revolute" if limited else "continuous"
+    n = len(params.links)
+    for i, (link, name) in enumerate(zip(params.links, params.link_names), start=1):
+        flexible = i == n
+        joints.append(yourdfpy.Joint(
+            name=f"joint{i}", type=joint_type, parent=parent, child=name,
+            origin=_origin(offset), axis=np.array([0.0, 0.0, 1.0]), limit=limit))
+        links.append(yourdfpy.Link(
+            name=name,
+            inertial=yourdfpy.Inertial(origin=_origin(link.length / 2.0), mass=link.mass,
+                                       inertia=link.bar_inertia()),
+            visuals=[yourdfpy.Visual(
+                name=f"{name}_bar", origin=_origin(link.length / 2.0),
+                geometry=yourdfpy.Geometry(box=yourdfpy.Box(
+                    size=np.array([link.length, link.thickness, link.width]))),
+                material=_material("flexible" if flexible else "link",
+                                   _FLEX_COLOUR if flexible else _LINK_COLOUR))]))
+        # The hub is a separate body on a fixed joint: Pinocchio merges it into link i, and
+        # the flexible link's own inertial stays the beam alone.
+        hub_radius = max(0.02, 1.5 * link.width)
+        links.append(yourdfpy.Link(
+            name=f"hub{i}",
+            inertial=yourdfpy.Inertial(origin=_origin(), mass=link.hub_mass, inertia=np.diag(
+                [link.hub_inertia / 2.0, link.hub_inertia / 2.0, link.hub_inertia])),
+            visuals=[yourdfpy.Visual(
+                name=f"hub{i}_motor", origin=_origin(),
+                geometry=yourdfpy.Geometry(cylinder=yourdfpy.Cylinder(
+                    radius=hub_radius, length=max(0.03, 2.0 * link.width))),
+                material=_material("hub", _HUB_COLOUR))]))
+        joints.append(yourdfpy.Joint(name=f"hub{i}_mount", type="fixed", parent=name,
+                                     child=f"hub{i}", origin=_origin()))
+        parent, offset = name, link.length
+
+    links.append(yourdfpy.Link(
+        name="payload",
+        inertial=yourdfpy.Inertial(origin=_origin(), mass=params.payload_mass,
+                                   inertia=np.zeros((3, 3))),
+        visuals=[yourdfpy.Visual(
+            name="payload_mass", origin=_origin(),
+            geometry=yourdfpy.Geometry(sphere=yourdfpy.Sphere(radius=0.025)),
+            material=_material("payload", _PAYLOAD_COLOUR))]))
+    joints.append(yourdfpy.Joint(name="payload_mount", type="fixed", parent=parent,
+                                 child="payload", origin=_origin(offset)))
+    robot = yourdfpy.Robot(name=params.name, links=links, joints=joints)
+    return yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False)
+
+
+def pinflex_element(params: ArmParameters) -> etree._Element:
+    """The ``<pinflex>`` extension element for ``params``."""
+    last = params.flexible_link
+    root = etree.Element("pinflex", version="1")
+    flexible = etree.SubElement(root, "flexible_link", link=params.link_names[-1],
+                                length=repr(last.length), modes=str(params.modes),
+                                damping_ratio=repr(params.damping_ratio))
+    etree.SubElement(flexible, "section", youngs_modulus=repr(params.youngs_modulus),
+                     density=repr(last.density), width=repr(last.width),
+                     thickness=repr(last.thickness))
+    etree.SubElement(flexible, "payload", link="payload")
+    etree.SubElement(root, "gravity", xyz=" ".join(repr(g) for g in params.gravity))
+    return root
+
+
+def write_urdf(params: ArmParameters, path: str | Path) -> Path:
+    """Write the arm's URDF, with its ``<pinflex>`` element, and check it with yourdfpy."""
+    urdf = build_urdf(params)
+    if not urdf.validate():
+        raise ModelError(f"yourdfpy refuses the generated URDF: {urdf.errors}")
+    tree = urdf.write_xml()
+    root = tree.getroot()
+    root.insert(0, etree.Comment(
+        f" Generated by pinflex from the parameter table of '{params.name}'; edit the table, "
+        "not this file. "))
+    root.append(pinflex_element(params))
+    etree.indent(tree, space="  ")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tree.write(str(path), xml_declaration=True, encoding="utf-8", pretty_print=True)
+    check = yourdfpy.URDF.load(str(path), build_scene_graph=True, load_meshes=False)
+    if not check.validate():
+        raise ModelError(f"yourdfpy refuses the written URDF {path}: {check.errors}")
+    return path
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading the <pinflex> element
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class FlexibleLinkDescription:
+    """What the ``<pinflex>`` element of a URDF says, checked against the URDF's own links."""
+
+    link: str
+    length: float
+    flexural_rigidity: float
+    mass_per_length: float
+    n_modes: int
+    damping_ratio: float
+    payload_link: str | None
+    payload_mass: float
+    gravity: tuple[float, float, float]
+
+    def beam(self, n_modes: int | None = None, damping_ratio: float | None = None
+             ) -> EulerBernoulliBeam:
+        return EulerBernoulliBeam(
+            length=self.length, flexural_rigidity=self.flexural_rigidity,
+            mass_per_length=self.mass_per_length, tip_mass=self.payload_mass,
+            n_modes=self.n_modes if n_modes is None else n_modes,
+            damping_ratio=self.damping_ratio if damping_ratio is None else damping_ratio)
+
+
+def parse_urdf_file(path: str | Path) -> etree._ElementTree:
+    """Parse a URDF file into an XML tree; a missing file or malformed XML is a ModelError."""
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"URDF file not found: {path}")
+    try:
+        tree = etree.parse(str(path), etree.XMLParser(remove_comments=True))
+    except (etree.XMLSyntaxError, OSError) as exc:
+        # lxml reports bytes that are not in the declared encoding as an OSError
+        raise ModelError(f"malformed XML in {path}: {exc}") from None
+    if tree.getroot().tag != "robot":
+        raise ModelError(f"{path}: the root element is <{tree.getroot().tag}>, not <robot>")
+    return tree
+
+
+def read_flexible_link(root: etree._Element, source: str = "URDF") -> FlexibleLinkDescription:
+    """Read and check the ``<pinflex>`` element of a parsed URDF ``<robot>``."""
+    extension = root.find("pinflex")
+    if extension is None:
+        raise ModelError(f"{source} has no <pinflex> element, so no link is marked flexible "
+                         "(see pinflex.description for its format)")
+    flexible = extension.find("flexible_link")
+    if flexible is None:
+        raise ModelError(f"{source}: <pinflex> has no <flexible_link> element")
+    where = f"{source} <flexible_link>"
+    name = _attribute(flexible, "link", where)
+    links = {link.get("name"): link for link in root.findall("link")}
+    if name not in links:
+        raise ModelError(f"{source}: flexible link '{name}' is not a link of the URDF "
+                         f"(links: {', '.join(sorted(k for k in links if k))})")
+    length = _float_attribute(flexible, "length", where)
+    _positive(f"{where} length", length)
+    n_modes = _int_attribute(flexible, "modes", where, default=2)
+    if n_modes < 1:
+        raise ModelError(f"{where}: modes must be an integer >= 1, got {n_modes}")
+    damping_ratio = _float_attribute(flexible, "damping_ratio", where, default=0.0)
+    if damping_ratio < 0.0:
+        raise ModelError(f"{where}: damping_ratio must be >= 0, got {damping_ratio:g}")
+
+    section = flexible.find("section")
+    if section is None:
+        raise ModelError(f"{where} has no <section> element")
+    if section.get("flexural_rigidity") is not None:
+        flexural_rigidity = _float_attribute(section, "flexural_rigidity", f"{where} <section>")
+        mass_per_length = _float_attribute(section, "mass_per_length", f"{where} <section>")
+    else:
+        values = {key: _float_attribute(section, key, f"{where} <section>")
+                  for key in ("youngs_modulus", "density", "width", "thickness")}
+        for key, value in values.items():
+            _positive(f"{where} <section> {key}", value)
+        flexural_rigidity = values["youngs_modulus"] * values["width"] * values["thickness"] ** 3 / 12
+        mass_per_length = values["density"] * values["width"] * values["thickness"]
+    _positive(f"{where} flexural rigidity (EI)", flexural_rigidity)
+    _positive(f"{where} mass per length (rho*A)", mass_per_length)
+
+    _check_beam_inertial(links[name], name, length, mass_per_length, source)
+
+    payload_link, payload_mass = None, 0.0
+    payload = flexible.find("payload")
+    if payload is not None:
+        payload_link = _attribute(payload, "link", f"{where} <payload>")
+        payload_mass = _check_payload(root, links, name, payload_link, length, source)
+
+    gravity = DEFAULT_GRAVITY
+    gravity_element = extension.find("gravity")
+    if gravity_element is not None:
+        gravity = _vector_attribute(gravity_element, "xyz", f"{source} <pinflex> <gravity>", 3)
+
+    return FlexibleLinkDescription(
+        link=name, length=length, flexural_rigidity=flexural_rigidity,
+        mass_per_length=mass_per_length, n_modes=n_modes, damping_ratio=damping_ratio,
+        payload_link=payload_link, payload_mass=payload_mass, gravity=gravity)
+
+
+def _check_beam_inertial(link: etree._Element, name: str, length: float, mass_per_length: float,
+                         source: str) -> None:
+    inertial = link.find("inertial")
+    mass = _inertial_mass(inertial, f"{source}: link '{name}'")
+    expected = mass_per_length * length
+    if not math.isclose(mass, expected, rel_tol=1e-3):
+        raise ModelError(
+            f"{source}: flexible link '{name}' has mass {mass:g} kg in its <inertial>, but its "
+            f"beam data give rho*A*L = {expected:g} kg; the link's own inertial must be the "
+            "undeformed beam alone (put hubs and payload on separate fixed links)")
+    com = _origin_xyz(inertial)
+    if not (math.isclose(com[0], length / 2.0, rel_tol=1e-6, abs_tol=1e-9)
+            and abs(com[1]) < 1e-9):
+        raise ModelError(f"{source}: flexible link '{name}' has its centre of mass at "
+                         f"{_format_xyz(com)}, expected ({length / 2:g}, 0, z): the beam lies "
+                         "along x")
+
+
+def _check_payload(root: etree._Element, links: dict, flexible: str, payload: str,
+                   length: float, source: str) -> float:
+    if payload not in links:
+        raise ModelError(f"{source}: payload link '{payload}' is not a link of the URDF")
+    mount = [j for j in root.findall("joint")
+             if j.find("child") is not None and j.find("child").get("link") == payload]
+    parent = mount[0].find("parent") if len(mount) == 1 else None
+    if (parent is None or mount[0].get("type") != "fixed" or parent.get("link") != flexible):
+        raise ModelError(f"{source}: payload link '{payload}' must hang on one fixed joint "
+                         f"from the flexible link '{flexible}'")
+    xyz = _origin_xyz(mount[0])
+    if not (math.isclose(xyz[0], length, rel_tol=1e-9, abs_tol=1e-12) and abs(xyz[1]) < 1e-12):
+        raise ModelError(f"{source}: payload '{payload}' is mounted at {_format_xyz(xyz)}, but the "
+                         f"beam's tip is at ({length:g}, 0, z) of '{flexible}'")
+    where = f"{source}: payload link '{payload}'"
+    inertial = links[payload].find("inertial")
+    mass = _inertial_mass(inertial, where)
+    if mass < 0.0:
+        raise ModelError(f"{where} has negative mass {mass:g}")
+    if inertial is not None:
+        com = _origin_xyz(inertial)
+        inertia = inertial.find("inertia")
+        rotary = 0.0 if inertia is None else max(
+            abs(_float_attribute(inertia, key, f"{where} <inertia>", default=0.0))
+            for key in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))
+        if np.linalg.norm(com[:2]) > 1e-12 or rotary > 0.0:
+            raise ModelError(f"{where} must be a point mass at its link origin (no offset, zero "
+                             "inertia): the mode shapes assume one")
+    return mass
+
+
+def _inertial_mass(inertial: etree._Element | None, where: str) -> float:
+    if inertial is None or inertial.find("mass") is None:
+        return 0.0
+    return _float_attribute(inertial.find("mass"), "value", f"{where} <inertial> <mass>")
+
+
+def _format_xyz(xyz: np.ndarray) -> str:
+    return "(" + ", ".join(f"{v:g}" for v in xyz) + ")"
+
+
+def _origin_xyz(element: etree._Element | None) -> np.ndarray:
+    origin = None if element is None else element.find("origin")
+    if origin is None or origin.get("xyz") is None:
+        return np.zeros(3)
+    return np.array(_vector_attribute(origin, "xyz", "<origin>", 3))
+
+
+# ---------------------------------------------------------------------------------------------
+# Small checked readers
+# ---------------------------------------------------------------------------------------------
+
+
+def _attribute(element: etree._Element, key: str, where: str) -> str:
+    value = element.get(key)
+    if value is None:
+        raise ModelError(f"{where} lacks the attribute '{key}'")
+    return value
+
+
+def _float_attribute(element: etree._Element, key: str, where: str,
+                     default: float | None = None) -> float:
+    raw = element.get(key)
+    if raw is None:
+        if default is None:
+            raise ModelError(f"{where} lacks the attribute '{key}'")
+        return default
+    try:
+        value = float(raw)
+    except ValueError:
+        raise ModelError(f"{where}: attribute '{key}' = {raw!r} is not a number") from None
+    if not math.isfinite(value):
+        raise ModelError(f"{where}: attribute '{key}' = {raw!r} is not finite")
+    return value
+
+
+def _int_attribute(element: etree._Element, key: str, where: str, default: int) -> int:
+    raw = element.get(key)
+    if raw is None:
+        return default
+    try:
+        return int(raw)
+    except ValueError:
+        raise ModelError(f"{where}: attribute '{key}' = {raw!r} is not an integer") from None
+
+
+def _vector_attribute(element: etree._Element, key: str, where: str,
+                      size: int) -> tuple[float, ...]:
+    raw = _attribute(element, key, where)
+    try:
+        values = tuple(float(v) for v in raw.split())
+    except ValueError:
+        raise ModelError(f"{where}: attribute '{key}' = {raw!r} is not {size} numbers") from None
+    if len(values) != size:
+        raise ModelError(f"{where}: attribute '{key}' = {raw!r} is not {size} numbers")
+    if not all(math.isfinite(v) for v in values):
+        raise ModelError(f"{where}: attribute '{key}' = {raw!r} is not finite")
+    return values
+
+
+def _known_keys(table: object, allowed: set[str], where: str) -> None:
+    if not isinstance(table, dict):
+        raise ModelError(f"{where} must be a table")
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise ModelError(f"{where}: unknown key(s) {', '.join(unknown)} "
+                         f"(allowed: {', '.join(sorted(allowed))})")
+
+
+def _number(table: dict, key: str, where: str, default: float | None = None) -> float:
+    if key not in table:
+        if default is None:
+            raise ModelError(f"{where}: missing key '{key}'")
+        return float(default)
+    value = table[key]
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ModelError(f"{where}: '{key}' must be a number, got {value!r}")
+    return float(value)
+
+
+def _positive(name: str, value: float) -> None:
+    if not (math.isfinite(value) and value > 0.0):
+        raise ModelError(f"{name} must be positive, got {value!r}")
+
+
+def _non_negative(name: str, value: float) -> None:
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ModelError(f"{name} must be >= 0, got {value!r}")

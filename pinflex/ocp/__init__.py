@@ -1,0 +1,35 @@
+"""The optimal-control problem, composed of parts: ends, running-cost terms, constraints, paths.
+
+A problem says what is solved (:class:`Problem`); the methods of :mod:`pinflex.methods` say how.
+"""
+
+from . import paths
+from .constraints import Constraints, RigidTipOnPath, SpeedLimit, TorqueLimit
+from .costs import (
+    CostSum,
+    CostTerm,
+    JointSpeed,
+    TermDerivatives,
+    TipDeflection,
+    TipTracking,
+    TorqueEffort,
+    WeightedTerm,
+)
+from .ends import End, JointEnd, Joints, PathEnd, Pose, Tip, TipEnd, resolve_end
+from .evaluation import Evaluation
+from .kinematics import inverse_kinematics
+from .path_constrained import PathConstrained
+from .path_tracking import PathTracking
+from .paths import CircularArc, FunctionPath, SampledPath, TipPath
+from .point_to_point import PointToPoint
+from .problem import Problem
+from .weights import PathWeights, Weights
+
+__all__ = [
+    "CircularArc", "Constraints", "CostSum", "CostTerm", "End", "Evaluation", "FunctionPath",
+    "JointEnd", "JointSpeed", "Joints", "PathConstrained", "PathEnd", "PathTracking",
+    "PathWeights", "PointToPoint", "Pose", "Problem", "RigidTipOnPath", "SampledPath",
+    "SpeedLimit", "TermDerivatives", "Tip", "TipDeflection", "TipEnd", "TipPath", "TipTracking",
+    "TorqueEffort", "TorqueLimit", "WeightedTerm", "Weights", "inverse_kinematics", "paths",
+    "resolve_end",
+]

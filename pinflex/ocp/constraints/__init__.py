@@ -1,0 +1,20 @@
+"""Constraints on a motion: torque and speed limits, the rigid tip held on a path."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .limits import SpeedLimit, TorqueLimit, limit_vector
+from .rigid_tip_on_path import RigidTipOnPath
+
+__all__ = ["Constraints", "RigidTipOnPath", "SpeedLimit", "TorqueLimit", "limit_vector"]
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """A problem's constraints, each None where absent: ``torque`` and ``speed`` limits, and
+    ``path``, the rigid tip held on a path."""
+
+    torque: TorqueLimit | None = None
+    speed: SpeedLimit | None = None
+    path: RigidTipOnPath | None = None

@@ -1,0 +1,246 @@
+r"""The ends of a motion: what a user asks for (:class:`Tip`, :class:`Joints`) and what the
+problem fixes there (:class:`JointEnd`, :class:`TipEnd`, :class:`PathEnd`).
+
+Every end is at rest: theta' = 0 and, undeformed, phi = phi' = 0 (docs/model.md, section 5).
+Its position is fixed in one of three ways, and the transversality conditions of Pontryagin's
+principle follow from which coordinates that leaves free (Bryson and Ho, *Applied Optimal
+Control*, section 2.7):
+
+- :class:`JointEnd`: theta fixed. 2n conditions, no multiplier.
+- :class:`TipEnd`: the rigid tip fixed, sigma(theta) = p (Z = 2 conditions) with the joint angles
+  free on the self-motion manifold; transversality puts lambda_theta in the row space of
+  zeta = d sigma / d theta, lambda_theta = zeta^T nu, with the Z multipliers nu as unknown
+  constants (paper Eq. 25-27). 2n + Z conditions, Z unknowns.
+- :class:`PathEnd`: the goal of a motion whose rigid tip a constraint holds on a path. theta(T)
+  is then free (lambda_theta = 0: the constraint keeps the tip on the path by itself), only the
+  r = N - Z ``free_joints``' rates are fixed to zero (the constraint gives zeta theta' =
+  sigma_d'(T) = 0), and the constrained rates' costates satisfy zeta lambda_dtheta = 0. 2n
+  conditions.
+
+Each end gives its conditions as residuals (:meth:`End.conditions`) and, for a transcription
+that fixes variables instead, which joint angles, tip position and rates are fixed
+(``fixed_theta``, ``tip_target``, :meth:`End.resting_rates`).
+"""
+
+from __future__ import annotations
+
+import enum
+import itertools
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..model.arm import ArmData, FlexibleArm
+from .kinematics import inverse_kinematics
+
+__all__ = ["End", "JointEnd", "Joints", "PathEnd", "Pose", "Tip", "TipEnd", "resolve_end"]
+
+
+@dataclass(frozen=True)
+class Tip:
+    """An end given by the rigid tip's position sigma(theta) in the base XY plane (m)."""
+
+    x: float
+    y: float
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.array([self.x, self.y], dtype=float)
+
+
+@dataclass(frozen=True)
+class Joints:
+    """An end given by the joint angles (rad)."""
+
+    angles: tuple[float, ...]
+
+    def __init__(self, *angles: float) -> None:
+        if len(angles) == 1 and np.ndim(angles[0]) == 1:
+            angles = tuple(angles[0])
+        object.__setattr__(self, "angles", tuple(float(a) for a in angles))
+
+
+class Pose(enum.Enum):
+    """Why an end's joint angles are fixed."""
+
+    GIVEN = "joint angles given"
+    STRETCHED = "stretched (singular) pose: its only inverse kinematics, fixed"
+    SINGULAR = "singular pose: joint angles fixed at its inverse kinematics"
+    NOT_REDUNDANT = "no redundancy: joint angles from inverse kinematics"
+    ON_PATH = "on the path: joint angles fixed at its inverse kinematics"
+
+
+class End(ABC):
+    """An end of the motion, at rest. ``theta`` (N,) rad: the joint angles, fixed or (where
+    they are free) the initial guess's; ``position`` (2,) m: the rigid tip there;
+    ``target``: what the user asked for (:class:`Tip` or :class:`Joints`)."""
+
+    theta: np.ndarray
+    position: np.ndarray
+    target: Tip | Joints
+    #: Unknown constants of the end's transversality conditions.
+    n_multipliers: int = 0
+    #: The joint angles are free on a self-motion manifold, so the inverse kinematics has
+    #: branches to start from.
+    angles_free: bool = False
+    #: The pose is singular (the tip Jacobian loses rank).
+    singular: bool = False
+
+    @property
+    def fixed_theta(self) -> np.ndarray | None:
+        """The joint angles the end fixes, or None."""
+        return None
+
+    @property
+    def tip_target(self) -> np.ndarray | None:
+        """The rigid tip position (2,) m the end fixes as sigma(theta) = p, or None."""
+        return None
+
+    def resting_rates(self, n_joints: int) -> np.ndarray:
+        """Which joint rates the end fixes to zero, (N,) bool."""
+        return np.ones(n_joints, dtype=bool)
+
+    def toward(self, arm: FlexibleArm, reference: np.ndarray) -> End:
+        """This end with its guess's joint angles the inverse kinematics nearest ``reference``
+        (N,), where they are free; itself where they are fixed."""
+        return self
+
+    @abstractmethod
+    def conditions(self, arm: FlexibleArm, data: ArmData, x: np.ndarray, costate: np.ndarray,
+                   multipliers: np.ndarray) -> np.ndarray:
+        """The end's boundary conditions (2 n_x / 2 + n_multipliers,) at the end's state x and
+        costate (2n,) each, with its transversality multipliers."""
+
+    @property
+    def kind(self) -> str:
+        """'tip' where the rigid tip is held and the joint angles are free, else 'joints'
+        (a description; the methods read the end's attributes, not this)."""
+        return "tip" if self.angles_free else "joints"
+
+
+@dataclass(frozen=True, eq=False)
+class JointEnd(End):
+    """theta fixed, at rest: x = [theta_end, 0, 0, 0]."""
+
+    theta: np.ndarray
+    position: np.ndarray
+    target: Tip | Joints
+    pose: Pose = Pose.GIVEN
+
+    @property
+    def singular(self) -> bool:
+        return self.pose in (Pose.STRETCHED, Pose.SINGULAR)
+
+    @property
+    def fixed_theta(self) -> np.ndarray:
+        return self.theta
+
+    @property
+    def note(self) -> str:
+        return self.pose.value
+
+    def conditions(self, arm, data, x, costate, multipliers):
+        nj = arm.n_joints
+        return np.concatenate([x[nj:], x[:nj] - self.theta])
+
+
+@dataclass(frozen=True, eq=False)
+class TipEnd(End):
+    """sigma(theta) = p at rest, theta free on the self-motion manifold:
+    lambda_theta = zeta^T nu (paper Eq. 25-27)."""
+
+    theta: np.ndarray
+    position: np.ndarray
+    target: Tip | Joints
+    n_multipliers = 2
+    angles_free = True
+    note = "tip position; joint angles free (transversality)"
+
+    @property
+    def tip_target(self) -> np.ndarray:
+        return self.position
+
+    def toward(self, arm: FlexibleArm, reference: np.ndarray) -> End:
+        return resolve_end(arm, self.target, "goal", reference)
+
+    def conditions(self, arm, data, x, costate, multipliers):
+        nj = arm.n_joints
+        theta = x[:nj]
+        return np.concatenate([x[nj:], arm.rigid_tip(theta, data) - self.position,
+                               costate[:nj] - arm.tip_jacobian(theta, data).T @ multipliers])
+
+
+@dataclass(frozen=True, eq=False)
+class PathEnd(End):
+    """The goal of a motion whose rigid tip a constraint holds on a path: undeformed, the
+    ``free_joints``' rates zero, lambda_theta = 0 and zeta lambda_dtheta = 0."""
+
+    theta: np.ndarray
+    position: np.ndarray
+    target: Tip | Joints
+    free_joints: np.ndarray
+    angles_free = True
+    note = "on the path; joint angles free (the constraint holds the tip)"
+
+    @classmethod
+    def at(cls, arm: FlexibleArm, target: Tip, reference: np.ndarray) -> PathEnd:
+        """The path's end ``target`` with the inverse kinematics nearest ``reference`` as the
+        guess, and as free joints the r whose removal leaves the best conditioned columns of
+        zeta there."""
+        end = resolve_end(arm, target, "goal", reference)
+        zeta = arm.tip_jacobian(end.theta)
+        nj = arm.n_joints
+        free = max(itertools.combinations(range(nj), nj - 2), key=lambda joints: np.linalg.svd(
+            np.delete(zeta, joints, axis=1), compute_uv=False)[-1])
+        return cls(end.theta, end.position, target, np.array(free))
+
+    def toward(self, arm: FlexibleArm, reference: np.ndarray) -> End:
+        return PathEnd.at(arm, self.target, reference)
+
+    def resting_rates(self, n_joints: int) -> np.ndarray:
+        rates = np.zeros(n_joints, dtype=bool)
+        rates[self.free_joints] = True
+        return rates
+
+    def conditions(self, arm, data, x, costate, multipliers):
+        nj, nq = arm.n_joints, arm.nq
+        return np.concatenate([x[nj:nq], x[nq + nj:], x[nq:nq + nj][self.free_joints],
+                               costate[:nj], arm.tip_jacobian(x[:nj], data) @ costate[nq:nq + nj]])
+
+
+def resolve_end(arm: FlexibleArm, target: Tip | Joints, name: str, reference: np.ndarray) -> End:
+    """The end that ``target`` stands for on ``arm``; ``reference`` (N,) picks the inverse
+    kinematics of a tip target (the solution nearest it).
+
+    A tip position at a singular pose has a single inverse kinematics, and there the joint
+    angles are not free at all: the stretched arm (theta = (atan2(y, x), 0, ..., 0)) and any
+    other pose where zeta loses rank are fixed in joint space, as is a tip end of an arm with no
+    redundancy (N = Z)."""
+    if isinstance(target, Joints):
+        theta = arm._vector(np.array(target.angles), arm.n_joints, f"{name} joint angles")
+        return JointEnd(theta, arm.rigid_tip(theta), target)
+    if not isinstance(target, Tip):
+        raise InputError(f"{name} must be a pinflex.Tip or pinflex.Joints, got {target!r}")
+    position = target.position
+    if not np.all(np.isfinite(position)):
+        raise InputError(f"{name} tip position must be finite, got {tuple(position.tolist())}")
+    reach = float(np.linalg.norm(arm.rigid_tip(np.zeros(arm.n_joints))))
+    distance = float(np.linalg.norm(position))
+    if distance > reach * (1.0 + 1e-12):
+        raise InputError(f"{name} tip position {tuple(position.tolist())} is out of reach: "
+                         f"{distance:.4g} m from the base, the arm reaches {reach:.4g} m")
+    if abs(distance - reach) <= 1e-9 * reach:
+        theta = np.zeros(arm.n_joints)
+        theta[0] = np.arctan2(position[1], position[0])
+        return JointEnd(theta, position, target, Pose.STRETCHED)
+    theta = inverse_kinematics(arm, position, reference)
+    if theta is None:
+        raise InputError(f"{name} tip position {tuple(position.tolist())} is not reachable by the "
+                         "arm's inverse kinematics")
+    if np.linalg.svd(arm.tip_jacobian(theta), compute_uv=False)[-1] < 1e-8:
+        return JointEnd(theta, position, target, Pose.SINGULAR)
+    if arm.n_joints == 2:
+        return JointEnd(theta, position, target, Pose.NOT_REDUNDANT)
+    return TipEnd(theta, position, target)

@@ -1,0 +1,75 @@
+r"""Path tracking (beyond the paper): the elastic tip follows a desired path in the cost,
+
+.. math::  \Omega = w_\phi \delta^2 + w_\tau |\tau|^2 + w_e |p_e(q) - \sigma_d(t)|^2,
+
+with u = ddtheta in full, so the arm may lead the rigid tip to cancel the deflection. The ends
+are the path's, as tip positions at rest (docs/model.md, section 6).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+from ..model.arm import FlexibleArm
+from .costs import CostSum, TipDeflection, TipTracking, TorqueEffort, WeightedTerm
+from .ends import Tip, resolve_end
+from .paths import TipPath
+from .point_to_point import _weights, limit_constraints
+from .problem import Problem
+from .weights import PathWeights
+
+__all__ = ["PathTracking", "path_cost"]
+
+
+def path_cost(weights: PathWeights, path: TipPath) -> CostSum:
+    """Eq. 44's deflection, torque and (elastic-tip) tracking terms."""
+    return CostSum((WeightedTerm("deflection", float(weights.w_phi), TipDeflection()),
+                    WeightedTerm("torque", float(weights.w_tau), TorqueEffort()),
+                    WeightedTerm("tracking", float(weights.w_e), TipTracking(path))))
+
+
+class PathTracking(Problem):
+    """Rest-to-rest motion along ``path`` (a :class:`pinflex.paths.TipPath`, whose duration is
+    the motion's) with the elastic tip tracked in the cost. Other parameters as
+    :class:`~pinflex.ocp.point_to_point.PointToPoint`, with :class:`PathWeights`. The problem
+    depends on time through sigma_d: along an optimum dH/dt = -2 w_e e . dsigma_d/dt."""
+
+    weights_type = PathWeights
+    kind = "path_tracking"
+
+    def __init__(self, arm: FlexibleArm, path: TipPath, weights: PathWeights | None = None,
+                 goal_angles: np.ndarray | None = None,
+                 torque_limit: float | np.ndarray | None = None,
+                 torque_smoothing: float = 0.0,
+                 speed_limit: float | np.ndarray | None = None,
+                 speed_barrier: float = 1e-3, speed_penalty: float = 1e3) -> None:
+        if not isinstance(path, TipPath):
+            raise InputError(f"path must be a pinflex.paths.TipPath, got {type(path).__name__}")
+        if not isinstance(arm, FlexibleArm):
+            raise InputError(f"arm must be a FlexibleArm, got {type(arm).__name__}")
+        weights = _weights(weights, PathWeights)
+        start = resolve_end(arm, Tip(*path.start), "start", np.zeros(arm.n_joints))
+        reference = start.theta if goal_angles is None else arm._vector(
+            goal_angles, arm.n_joints, "goal_angles")
+        super().__init__(arm, start, resolve_end(arm, Tip(*path.end), "goal", reference),
+                         path.duration, path_cost(weights, path),
+                         limit_constraints(arm, torque_limit, torque_smoothing, speed_limit,
+                                           speed_barrier, speed_penalty))
+
+    @property
+    def path(self) -> TipPath:
+        return self.reference_path
+
+    def tracking_error(self, x: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """e = p_e(q) - sigma_d(t) (m, 2) m and d e / d q (m, 2, n)."""
+        if t is None:
+            raise InputError("a path problem depends on time: pass the times t")
+        position, jacobian = self.arm.elastic_tip_batch(x[:, :self.arm.nq], self.create_data())
+        return position - self.path.position(t), jacobian
+
+    def describe(self) -> str:
+        w = self.weights
+        return (f"elastic-tip tracking of {self.path!r}, weights w_phi={w.w_phi:g}, "
+                f"w_tau={w.w_tau:g}, w_e={w.w_e:g}{self._limits_text()}; start "
+                f"({self.start.note}), goal ({self.goal.note})")

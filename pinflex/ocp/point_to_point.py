@@ -1,0 +1,95 @@
+r"""Point to point (the paper's example 1): rest to rest between two ends in a given time,
+
+.. math::  \Omega = w_\phi \delta^2 + w_\tau |\tau|^2 + w_v |\dot\theta|^2,
+           \qquad \delta = \textstyle\sum_j \phi_j ,
+
+each end given in joint space (:class:`~pinflex.ocp.ends.Joints`) or as a tip position
+(:class:`~pinflex.ocp.ends.Tip`; at a redundant tip end the joint angles are free on the
+self-motion manifold, docs/model.md section 5), with optional torque and speed limits.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+from ..model.arm import FlexibleArm
+from .constraints import Constraints, SpeedLimit, TorqueLimit, limit_vector
+from .costs import CostSum, JointSpeed, TipDeflection, TorqueEffort, WeightedTerm
+from .ends import Joints, Tip, resolve_end
+from .problem import Problem
+from .weights import Weights
+
+__all__ = ["PointToPoint", "limit_constraints"]
+
+
+class PointToPoint(Problem):
+    """Rest-to-rest motion of ``arm`` from ``start`` to ``goal`` in ``duration`` s.
+
+    Parameters
+    ----------
+    arm : FlexibleArm
+    start, goal : Tip or Joints
+    duration : float, s
+    weights : Weights
+    goal_angles : (N,) array, optional
+        The inverse-kinematics solution used for the initial guess at a tip goal (pins the
+        branch the solver starts from); by default the one nearest the start.
+    torque_limit : float or (N,) array, optional
+        |tau_i| <= limit (:class:`~pinflex.ocp.constraints.TorqueLimit`); ``torque_smoothing``
+        > 0 the width (N m) of Pontryagin's smooth saturation, for continuation.
+    speed_limit : float or (N,) array, optional
+        |dtheta_i| < limit (:class:`~pinflex.ocp.constraints.SpeedLimit`); ``speed_barrier``
+        mu and ``speed_penalty`` the weights of Pontryagin's barrier and of its penalty beyond
+        the limit, which :func:`pinflex.solve` walks down.
+    """
+
+    weights_type = Weights
+    kind = "point_to_point"
+
+    def __init__(self, arm: FlexibleArm, start: Tip | Joints, goal: Tip | Joints,
+                 duration: float = 3.0, weights: Weights | None = None,
+                 goal_angles: np.ndarray | None = None,
+                 torque_limit: float | np.ndarray | None = None,
+                 torque_smoothing: float = 0.0,
+                 speed_limit: float | np.ndarray | None = None,
+                 speed_barrier: float = 1e-3, speed_penalty: float = 1e3) -> None:
+        if not isinstance(arm, FlexibleArm):
+            raise InputError(f"arm must be a FlexibleArm, got {type(arm).__name__}")
+        weights = _weights(weights, Weights)
+        start_end = resolve_end(arm, start, "start", np.zeros(arm.n_joints))
+        reference = start_end.theta if goal_angles is None else arm._vector(
+            goal_angles, arm.n_joints, "goal_angles")
+        costs = CostSum((WeightedTerm("deflection", float(weights.w_phi), TipDeflection()),
+                         WeightedTerm("torque", float(weights.w_tau), TorqueEffort()),
+                         WeightedTerm("speed", float(weights.w_v), JointSpeed())))
+        super().__init__(arm, start_end, resolve_end(arm, goal, "goal", reference), duration,
+                         costs, limit_constraints(arm, torque_limit, torque_smoothing,
+                                                  speed_limit, speed_barrier, speed_penalty))
+
+    def describe(self) -> str:
+        w = self.weights
+        return (f"point to point in {self.duration:g} s, weights w_phi={w.w_phi:g}, "
+                f"w_tau={w.w_tau:g}, w_v={w.w_v:g}{self._limits_text()}; start "
+                f"{self.start.position.round(4)} ({self.start.note}), goal "
+                f"{self.goal.position.round(4)} ({self.goal.note})")
+
+
+def _weights(weights: object, kind: type) -> object:
+    weights = weights if weights is not None else kind(1.0, 1.0, 1.0)
+    if not isinstance(weights, kind):
+        raise InputError(f"weights must be a pinflex.{kind.__name__}")
+    return weights
+
+
+def limit_constraints(arm: FlexibleArm, torque_limit: float | np.ndarray | None,
+                      torque_smoothing: float, speed_limit: float | np.ndarray | None,
+                      speed_barrier: float, speed_penalty: float) -> Constraints:
+    """The torque and speed limits of a problem's arguments (checked even where absent)."""
+    torque = TorqueLimit(np.ones(arm.n_joints), torque_smoothing)
+    speed = SpeedLimit(np.ones(arm.n_joints), speed_barrier, speed_penalty)
+    return Constraints(
+        torque=None if torque_limit is None else TorqueLimit(
+            limit_vector(torque_limit, arm.n_joints, "torque_limit"), torque.smoothing),
+        speed=None if speed_limit is None else SpeedLimit(
+            limit_vector(speed_limit, arm.n_joints, "speed_limit"), speed.barrier, speed.penalty))

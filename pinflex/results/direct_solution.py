@@ -1,0 +1,50 @@
+"""The result of a direct-collocation solve (:func:`pinflex.solve_direct`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..ocp.problem import Problem
+from .measures import TrajectoryMeasures
+
+__all__ = ["DirectSolution"]
+
+
+@dataclass
+class DirectSolution(TrajectoryMeasures):
+    """A direct-collocation solution. Arrays at the 2K + 1 collocation points: t (P,) s,
+    x (P, 2n), u (P, N) rad/s^2, tau (P, N) N m, delta (P,) m, costate (P, 2n) estimated from
+    the multipliers; parameters: the tip ends' transversality multipliers (estimated). cost J
+    (Simpson's rule of the running cost on the collocation points) and cost_terms; converged
+    (IPOPT's own verdict); diagnostics: IPOPT's status, iterations, evaluations, seconds, the
+    largest constraint violation."""
+
+    problem: Problem
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    tau: np.ndarray
+    costate: np.ndarray
+    parameters: np.ndarray
+    cost: float
+    cost_terms: dict
+    converged: bool
+    diagnostics: dict = field(default_factory=dict)
+
+    @property
+    def delta(self) -> np.ndarray:
+        arm = self.problem.arm
+        return self.x[:, arm.n_joints:arm.nq].sum(axis=1)
+
+    def summary(self) -> str:
+        d = self.diagnostics
+        verdict = "converged" if self.converged else "NOT converged"
+        return (f"direct collocation {verdict} ({d.get('status')}): J = {self.cost:.6g}, "
+                f"{d.get('iterations')} IPOPT iterations, {d.get('seconds', 0.0):.2f} s, "
+                f"{d.get('intervals')} intervals, largest constraint violation "
+                f"{d.get('constraint_violation', float('nan')):.2e}")
+
+    def __repr__(self) -> str:
+        return f"<pinflex.DirectSolution: {self.summary()}>"

@@ -1,0 +1,194 @@
+"""The result of an optimal-control solve: trajectories, cost, measures, diagnostics, files.
+
+A :class:`Solution` is sampled on the solver's final mesh joined with a uniform grid of 601
+instants, so peaks in the thin boundary layers at the ends and plots both come out right.
+Everything derived (tau, u, delta, tips, H, cost) is recomputed from the state and costate by
+the problem itself, so a loaded solution is the same object as the one that was saved.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import cumulative_simpson, simpson
+
+from ..errors import InputError, PinflexError
+from ..io.serialisation import problem_from_dict, problem_to_dict
+from ..methods.pontryagin import Pontryagin
+from ..ocp.problem import Problem
+from .measures import TrajectoryMeasures
+
+__all__ = ["Solution", "json_value", "load_solution"]
+
+FORMAT_VERSION = 1
+
+
+@dataclass
+class Solution(TrajectoryMeasures):
+    """An optimal (or failed) trajectory of a :class:`pinflex.Problem` by Pontryagin's principle.
+
+    Arrays (n_t samples, N joints, M modes, n = N + M): t (n_t,) s; x (n_t, 2n) states
+    [theta, phi, dtheta, dphi]; costate (n_t, 2n); u (n_t, N) joint accelerations, rad/s^2;
+    tau (n_t, N) N m; delta (n_t,) tip deflection, m; rigid_tip, elastic_tip (n_t, 2) m;
+    hamiltonian (n_t,). Scalars: cost J, cost_terms (J split by term), converged.
+    ``diagnostics`` holds the solver's account: stages, continuation steps, branches tried.
+    """
+
+    problem: Problem
+    t: np.ndarray
+    x: np.ndarray
+    costate: np.ndarray
+    parameters: np.ndarray
+    converged: bool
+    branch: str = ""
+    diagnostics: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        problem = self.problem
+        canonical = Pontryagin(problem)
+        u, f, _, running = canonical.canonical(self.x, self.costate, self.t)
+        arm = problem.arm
+        nj = arm.n_joints
+        self.u = u
+        _, self.tau = arm.acceleration_control_batch(self.x, u)
+        self.delta = self.x[:, nj:arm.nq].sum(axis=1)
+        self.hamiltonian = running + np.sum(self.costate * f, axis=1)      # H = Omega + lambda^T f
+        data = arm.create_data()
+        self.elastic_tip = arm.elastic_tip_batch(self.x[:, :arm.nq], data)[0]
+        still = np.zeros_like(self.theta)
+        self.rigid_tip = arm.rigid_tip_motion_batch(self.theta, still, still, data)["position"]
+        self.cost = float(simpson(running, x=self.t))
+        self.cost_terms = {name: float(simpson(values, x=self.t))
+                           for name, values in canonical.cost_terms(self.x, self.tau, self.t).items()}
+
+    # ------------------------------------------------------------------ measures
+    @property
+    def path_length(self) -> float:
+        """Length of the rigid tip's path sigma(theta(t)) (m)."""
+        return float(np.sum(np.linalg.norm(np.diff(self.rigid_tip, axis=0), axis=1)))
+
+    @property
+    def elastic_path_length(self) -> float:
+        """Length of the elastic tip's path (m)."""
+        return float(np.sum(np.linalg.norm(np.diff(self.elastic_tip, axis=0), axis=1)))
+
+    def deflection_peaks(self) -> tuple[float, float]:
+        """Times (s) of the largest |delta| in the first and in the second half of the motion."""
+        half = self.t <= 0.5 * self.t[-1]
+        first = self.t[half][np.argmax(np.abs(self.delta[half]))]
+        second = self.t[~half][np.argmax(np.abs(self.delta[~half]))]
+        return float(first), float(second)
+
+    def limit_violations(self) -> dict[str, np.ndarray]:
+        """By how much each joint exceeds the arm's limits (0 where within): 'torque' N m and
+        'speed' rad/s, each (N,). The limits are the URDF's (the paper's 0.06 N m, 0.5 rad/s)."""
+        arm = self.problem.arm
+        return {"torque": np.maximum(self.max_torque - arm.effort_limit, 0.0),
+                "speed": np.maximum(self.max_speed - arm.velocity_limit, 0.0)}
+
+    @property
+    def hamiltonian_variation(self) -> float:
+        """max |H - median H| relative to max(|median H|, J / T): H is constant on an optimum of
+        an autonomous problem, so this measures how well the necessary conditions hold. For a
+        problem that depends on time, dH/dt = dH/dt|explicit along an optimum, and the
+        variation is that of H - int_0^t dH/dt|explicit dt instead."""
+        conserved = self.hamiltonian
+        if self.problem.time_varying:
+            partial = Pontryagin(self.problem).hamiltonian_time_partial(self.x, self.costate,
+                                                                        self.t)
+            conserved = conserved - cumulative_simpson(partial, x=self.t, initial=0.0)
+        centre = float(np.median(conserved))
+        scale = max(abs(centre), abs(self.cost) / self.t[-1], 1e-300)
+        return float(np.max(np.abs(conserved - centre)) / scale)
+
+    def metrics(self) -> dict:
+        """The measures as plain numbers (for tables and JSON)."""
+        first, second = self.deflection_peaks()
+        violations = self.limit_violations()
+        return {
+            "converged": self.converged, "branch": self.branch, "cost": self.cost,
+            "cost_terms": self.cost_terms,
+            "max_deflection_mm": 1e3 * self.max_deflection,
+            "deflection_peak_times_s": [first, second],
+            "max_speed_rad_s": self.max_speed.tolist(),
+            "max_torque_Nm": self.max_torque.tolist(),
+            "torque_violation_Nm": violations["torque"].tolist(),
+            "speed_violation_rad_s": violations["speed"].tolist(),
+            "path_length_m": self.path_length,
+            "elastic_path_length_m": self.elastic_path_length,
+            "hamiltonian_variation": self.hamiltonian_variation,
+            "final_joint_angles_rad": self.theta[-1].tolist(),
+            **self._path_metrics(),
+        }
+
+    def _path_metrics(self) -> dict:
+        """For a problem that follows a path: the elastic tip's tracking error and the rigid
+        tip's deviation from the desired path, their maxima in mm."""
+        if self.problem.desired_tip is None:
+            return {}
+        desired = self.problem.desired_tip(self.t)
+        error = np.linalg.norm(self.elastic_tip - desired, axis=1)
+        deviation = np.linalg.norm(self.rigid_tip - desired, axis=1)
+        return {"max_tracking_error_mm": 1e3 * float(error.max()),
+                "max_path_deviation_mm": 1e3 * float(deviation.max())}
+
+    def summary(self) -> str:
+        m = self.metrics()
+        verdict = "converged" if self.converged else "NOT CONVERGED"
+        terms = ", ".join(f"{k} {v:.4g}" for k, v in self.cost_terms.items())
+        return (f"{verdict}, branch {self.branch}: J = {self.cost:.6g} ({terms}); "
+                f"max |delta| {m['max_deflection_mm']:.3f} mm at "
+                f"{m['deflection_peak_times_s'][0]:.3f} / {m['deflection_peak_times_s'][1]:.3f} s; "
+                f"max |dtheta| {np.round(self.max_speed, 3).tolist()} rad/s; max |tau| "
+                f"{np.round(self.max_torque, 4).tolist()} N m; H variation "
+                f"{self.hamiltonian_variation:.1e}")
+
+    def __repr__(self) -> str:
+        return f"Solution({self.summary()})"
+
+    # ------------------------------------------------------------------ files
+    def save(self, path: str | Path) -> Path:
+        """Write ``path`` (.npz: the arrays) and ``path`` with .json (problem, measures,
+        diagnostics). :func:`load_solution` reads both back."""
+        path = Path(path).with_suffix(".npz")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(path, t=self.t, x=self.x, costate=self.costate,
+                            parameters=self.parameters, u=self.u, tau=self.tau,
+                            delta=self.delta, hamiltonian=self.hamiltonian)
+        meta = {"format": FORMAT_VERSION, "problem": problem_to_dict(self.problem),
+                "converged": self.converged, "branch": self.branch, "metrics": self.metrics(),
+                "diagnostics": self.diagnostics}
+        path.with_suffix(".json").write_text(json.dumps(meta, indent=2, default=json_value))
+        return path
+
+
+def load_solution(path: str | Path) -> Solution:
+    """Read a solution written by :meth:`Solution.save` (the problem is rebuilt from the JSON)."""
+    path = Path(path).with_suffix(".npz")
+    meta_path = path.with_suffix(".json")
+    if not path.is_file() or not meta_path.is_file():
+        raise InputError(f"no saved solution at {path} (needs {path.name} and {meta_path.name})")
+    try:
+        meta = json.loads(meta_path.read_text())
+        arrays = np.load(path)
+    except (ValueError, OSError) as exc:
+        raise PinflexError(f"cannot read the solution {path}: {exc}") from None
+    if meta.get("format") != FORMAT_VERSION:
+        raise PinflexError(f"{meta_path}: unknown format {meta.get('format')!r}")
+    problem = problem_from_dict(meta["problem"])
+    return Solution(problem, arrays["t"], arrays["x"], arrays["costate"], arrays["parameters"],
+                    converged=bool(meta["converged"]), branch=meta.get("branch", ""),
+                    diagnostics=meta.get("diagnostics", {}))
+
+
+def json_value(value: object) -> object:
+    """``json.dumps``'s ``default``: numpy arrays and scalars as plain lists and numbers,
+    anything else as its text."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return str(value)

@@ -1,0 +1,103 @@
+"""The end of a solve: the refined solution wrapped in a :class:`pinflex.Solution`, or the
+failure, said as such (``converged = False``, the reason in the diagnostics and a
+:class:`pinflex.ConvergenceWarning`)."""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConvergenceWarning
+from ..methods.guesses import initial_guess
+from ..methods.pontryagin import BVPResult
+from ..ocp.problem import Problem
+from ..results.solution import Solution
+from .records import stage_record
+from .refinement import refine
+
+__all__ = ["Failure", "Settings", "failure", "finish", "solution_of"]
+
+Progress = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class Settings:
+    """A solve's tolerances, mesh bounds, workers, progress callback and start time."""
+
+    tol: float
+    coarse_tol: float
+    max_nodes: int
+    coarse_max_nodes: int
+    workers: int
+    say: Progress
+    start: float
+
+
+class Failure:
+    """Why a solve failed: the values of ``diagnostics["failure_kind"]``."""
+
+    NO_BRANCH = "no_branch_converged"
+    LIMITS_DIVERGED = "limit_continuation_failed"
+    LIMITS_SHORT = "limit_continuation_short"
+    REFINEMENT = "refinement_failed"
+
+
+def finish(candidate: Problem, coarse: BVPResult, run: Settings, diagnostics: dict) -> Solution:
+    """Refine a coarse solution to ``run.tol`` and wrap it (or the failure) in a Solution."""
+    run.say(f"best: branch {candidate.branch_label(coarse.y[:candidate.arm.n_joints, -1])}; "
+            f"refining to tol {run.tol:g}")
+    fine, stages = refine(candidate, coarse, run.tol, run.coarse_tol, run.max_nodes, run.workers,
+                          run.say)
+    diagnostics["refinement"] = stage_record(fine)
+    diagnostics["refinement_stages"] = stages
+    diagnostics["seconds"] = time.perf_counter() - run.start
+    run.say(f"done in {diagnostics['seconds']:.1f} s: {fine.describe()}")
+    if not fine.success:
+        return failure(candidate, fine, diagnostics, Failure.REFINEMENT,
+                       "the refinement to tol did not converge")
+    return solution_of(candidate, fine, True, diagnostics)
+
+
+def sample_times(problem: Problem, mesh: np.ndarray) -> np.ndarray:
+    """The mesh joined with a uniform grid, without the near-duplicates that the union of two
+    grids holds (they would wreck Simpson's weights)."""
+    times = np.union1d(mesh, np.linspace(0.0, problem.duration, 601))
+    keep = np.concatenate([[True], np.diff(times) > 1e-9 * problem.duration])
+    keep[-1] = True
+    times = times[keep]
+    if times.size > 2 and times[-1] - times[-2] <= 1e-9 * problem.duration:
+        times = np.delete(times, -2)
+    return times
+
+
+def solution_of(problem: Problem, result: BVPResult, converged: bool,
+                diagnostics: dict) -> Solution:
+    """A BVP result as a Solution, sampled on :func:`sample_times`."""
+    t = sample_times(problem, result.t)
+    y = result.interpolant(t)
+    nx = problem.n_state
+    return Solution(problem, t, y[:nx].T.copy(), y[nx:].T.copy(), result.parameters,
+                    converged=converged, branch=problem.branch_label(y[:problem.arm.n_joints, -1]),
+                    diagnostics=diagnostics)
+
+
+def failure(problem: Problem, result: BVPResult | str, diagnostics: dict, kind: str,
+            reason: str) -> Solution:
+    """The failed solve as a Solution: the last result (or, where there is none, the default
+    guess) with ``converged = False``, the ``kind`` (:class:`Failure`) and ``reason`` in the
+    diagnostics, and a warning."""
+    detail = result if isinstance(result, str) else result.describe()
+    diagnostics["failure"] = f"{reason}: {detail}"
+    diagnostics["failure_kind"] = kind
+    warnings.warn(f"pinflex.solve did not converge: {reason}: {detail}", ConvergenceWarning,
+                  stacklevel=3)
+    if isinstance(result, str):
+        t, y, p = initial_guess(problem)
+        nx = problem.n_state
+        return Solution(problem, t, y[:nx].T.copy(), y[nx:].T.copy(), p, converged=False,
+                        branch=problem.branch_label(), diagnostics=diagnostics)
+    return solution_of(problem, result, False, diagnostics)
