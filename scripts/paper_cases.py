@@ -16,7 +16,7 @@ import numpy as np
 
 import pinflex
 
-PAPER = {  # MODEL.md section 7
+PAPER = {  # docs/model.md, section 9
     1: "max |delta| 1.37 mm; path 33 cm; max |dtheta| 0.82, 1.60, 0.79 rad/s",
     2: "max |delta| 4.31 mm; max |dtheta_2|, |dtheta_3| 0.56, 0.52 rad/s; torques near linear",
     3: "max |delta| 4.91 mm; speeds near constant 0.14, -0.39, 0.34 rad/s",

@@ -19,7 +19,7 @@ import numpy as np
 
 import pinflex
 
-PAPER = {  # MODEL.md section 7
+PAPER = {  # docs/model.md, section 9
     5: "max tracking error 12.7 mm; max torque 0.088 N m; max deflection -12.46 mm",
     6: "deflection between -2.7 and 4.1 mm, mean abs 1.44 mm",
     7: "the least torque",

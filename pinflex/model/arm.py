@@ -1,7 +1,7 @@
 r"""A planar serial arm with a flexible last link: Pinocchio for the rigid chain, the beam for the rest.
 
 Generalised coordinates q = [theta_1..theta_N, phi_1..phi_M] (relative joint angles, then modal
-coordinates), state x = [theta, phi, dtheta, dphi] (MODEL.md section 2). The equations of motion
+coordinates), state x = [theta, phi, dtheta, dphi] (docs/model.md, section 1.1). The equations of motion
 
 .. math::  B(q)\,\ddot q + h(q, \dot q) = [\tau; 0]
 
@@ -785,6 +785,6 @@ def bundled_model(name: str) -> Path:
 
 
 def load_paper_arm(n_modes: int | None = None, damping_ratio: float | None = None) -> FlexibleArm:
-    """The paper's 3-link arm (MODEL.md section 1), from the bundled ``models/paper_arm.urdf``."""
+    """The paper's 3-link arm (docs/model.md, section 1.4), from the bundled ``models/paper_arm.urdf``."""
     return FlexibleArm.from_urdf(bundled_model("paper_arm"), n_modes=n_modes,
                                  damping_ratio=damping_ratio)

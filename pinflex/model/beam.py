@@ -3,7 +3,7 @@ r"""Assumed-mode Euler-Bernoulli beam: the flexible last link.
 The link is a uniform beam of length :math:`L`, clamped at its hub (frame N's origin)
 and free at the tip, where it carries a point payload of mass :math:`m_p`. Its
 transverse deflection along frame N's y axis is expanded on the beam's own
-eigenfunctions (MODEL.md section 4),
+eigenfunctions (docs/model.md, section 2),
 
 .. math::  w(x, t) = \sum_j \psi_j(x)\, \phi_j(t), \qquad \psi_j(L) = 1,
 
@@ -66,7 +66,7 @@ def _eigenvalues(mu: float, n_modes: int) -> np.ndarray:
 #     dT = 1/2 dphi^T Mphi dphi + dphi^T (a v_y + b omega) - omega v_x a^T phi
 #          + 1/2 omega^2 phi^T Mphi phi
 #
-# (MODEL.md section 4, exact for a line mass) gives, by Lagrange's equations, the modal rows of
+# (docs/model.md, section 2, exact for a line mass) gives, by Lagrange's equations, the modal rows of
 # B ddq + h and the extra wrench that frame N must exert on the deforming beam. The functions
 # below take arrays whose last axis is the component axis, so that they also run over a batch.
 

@@ -60,7 +60,7 @@ class LinkParameters:
 
     ``thickness`` is the in-plane size (the bending direction of a flexible link), ``width``
     the out-of-plane one; SI units. The bar's inertia about its centre is the box inertia,
-    so I_zz = m (L^2 + t^2) / 12 (MODEL.md section 3).
+    so I_zz = m (L^2 + t^2) / 12 (docs/model.md, section 1.4).
     """
 
     length: float

@@ -8,7 +8,7 @@
   ``figures/cases1-4_<figure>.png`` (``cases5-8_...``) overlaying the converged cases of a group;
 - ``results.json``: the settings, and per case its status, metrics (``Solution.metrics``, with
   the signed range of the deflection, its mean |delta| and the time of its first peak), the
-  paper's figures (MODEL.md section 7), times and files: the dict :func:`reproduce` returns;
+  paper's figures (docs/model.md, section 9), times and files: the dict :func:`reproduce` returns;
 - ``results.md``: a table of pinflex's figures beside the paper's, case by case.
 
 The path cases 5-8 are solved in one ``formulation``: ``"constrained"``, the paper's (the rigid
@@ -46,7 +46,7 @@ PATH_CASES = GROUPS[1]
 #: torque and speed in example 1, torque and tracking error in example 2.
 PAPER_TORQUE_LIMIT, PAPER_SPEED_LIMIT, PAPER_TRACKING_LIMIT_MM = 0.06, 0.5, TRACKING_LIMIT_MM
 
-#: What the paper reports (MODEL.md section 7), in the units and under the keys of
+#: What the paper reports (docs/model.md, section 9), in the units and under the keys of
 #: ``Solution.metrics``; a ``None`` in a per-joint list is a joint the paper gives no figure for,
 #: a number in place of a per-joint list is a maximum over the joints. For cases 5-8, the
 #: paper's "first deflection overshoot at about 0.12 s" is ``first_deflection_peak_s`` and
@@ -281,7 +281,7 @@ def results_markdown(results: dict) -> str:
     lines = ["# pinflex against the paper", "",
              f"pinflex {results['pinflex']}, the bundled paper arm with {settings['n_modes']} "
              f"mode{'s' if settings['n_modes'] != 1 else ''}, solve_bvp tol {settings['tol']:g}; "
-             f"{results['seconds']:.0f} s in all. The paper's figures are MODEL.md section 7; "
+             f"{results['seconds']:.0f} s in all. The paper's figures are docs/model.md, section 9; "
              "its bounds are |tau_i| < 0.06 N m and |dtheta_i| < 0.5 rad/s for cases 1-4, "
              "|tau_i| < 0.06 N m and a tracking error (of the elastic tip from the path) < 16 mm "
              "for cases 5-8, and a limit violation is by how much a maximum exceeds its bound "
