@@ -16,11 +16,14 @@ import pytest
 
 import pinflex
 import pinflex.app.sweeps
+import pinflex.app.sweeps.execution
+import pinflex.paper.cases
 from pinflex import InputError, PathWeights, PointToPoint, Tip, Weights
 from pinflex.app.cli import main
 from pinflex.app.sweeps import SweepResult, load_sweep, pareto_front, weight_points
 
 SWEEP = pinflex.app.sweeps
+EXECUTION = pinflex.app.sweeps.execution  # where the chains look up _solve_point
 GRID = {"w_phi": [10.0, 100.0], "w_v": [10.0, 50.0]}
 TOL = 1e-3
 
@@ -136,7 +139,7 @@ def test_an_interrupted_sweep_resumes_without_redoing_finished_points(pooled, pr
         solved.append({"weights": vars(point_problem.weights), "guess": guess is not None})
         return real(point_problem, tol, branches, guess)
 
-    monkeypatch.setattr(SWEEP, "_solve_point", counting)
+    monkeypatch.setattr(EXECUTION, "_solve_point", counting)
     with ThreadPoolExecutor(1) as pool:  # in this process, so that the count sees the solves
         result = pinflex.sweep(problem, GRID, out=out, executor=pool, tol=TOL, branches=False)
     assert solved == [{"weights": {"w_phi": 100.0, "w_tau": 1.0, "w_v": 50.0}, "guess": True}]
@@ -165,7 +168,7 @@ def test_a_failed_point_is_recorded_and_the_sweep_goes_on(problem, tmp_path, mon
             solution.diagnostics["failure"] = "injected: not converged"
         return solution
 
-    monkeypatch.setattr(SWEEP, "_solve_point", flaky)
+    monkeypatch.setattr(EXECUTION, "_solve_point", flaky)
     weights = [Weights(10.0, 1.0, 50.0), Weights(20.0, 1.0, 50.0), Weights(30.0, 1.0, 50.0)]
     lines: list[str] = []
     with ThreadPoolExecutor(1) as pool:
@@ -285,3 +288,17 @@ def test_a_bad_grid_option_is_an_argparse_error(capsys):
 def test_results_are_plain_json(pooled):
     text = json.dumps(pooled.to_dict())
     assert Path(pooled.out).is_dir() and "peak_deflection_mm" in text
+
+
+def test_a_problem_with_a_users_callable_path_is_swept(one_mode_arm):
+    """The pool's workers are forked with the problem, so a problem that does not pickle (its
+    path a lambda) is swept as it is."""
+    arc = pinflex.paper.cases.paper_path()
+    path = pinflex.FunctionPath(lambda t: arc.position(t), lambda t: arc.velocity(t),
+                                lambda t: arc.acceleration(t), arc.duration)
+    problem = pinflex.PathTracking(one_mode_arm, path, pinflex.PathWeights(1.0, 14.0, 40.0))
+    result = pinflex.sweep(problem, {"w_e": [20.0, 40.0]}, tol=1e-3, branches=False,
+                           max_workers=2)
+    assert [record["status"] for record in result.records] == ["converged", "converged"]
+    tracking = [record["metrics"]["max_tracking_error_mm"] for record in result.records]
+    assert tracking[1] < tracking[0]                 # a heavier w_e tracks closer
