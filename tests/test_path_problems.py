@@ -242,7 +242,7 @@ def test_hard_torque_limit_holds_on_a_path_too(one_mode_arm):
                            torque_limit=0.02)
     solution = pinflex.solve(problem, tol=1e-4, branches=False)
     assert solution.converged, solution.diagnostics
-    assert solution.problem.torque_smoothing == 0.0              # the true saturation
+    assert solution.relaxation.torque.smoothing == 0.0              # the true saturation
     assert solution.max_torque.max() <= 0.02 + 1e-9
     assert solution.max_torque.max() > 0.02 - 1e-6               # and it is used
     assert solution.metrics()["max_tracking_error_mm"] < 16.0

@@ -63,7 +63,7 @@ def test_hard_torque_limit_is_met_with_the_true_saturation(one_mode_arm):
                            torque_limit=0.5)
     solution = pinflex.solve(limited, tol=1e-4, branches=False)
     assert solution.converged, solution.diagnostics
-    assert solution.problem.torque_smoothing == 0.0                  # the true saturation
+    assert solution.relaxation.torque.smoothing == 0.0                  # the true saturation
     assert np.all(solution.max_torque <= 0.5 + 1e-6)
     assert np.any(solution.max_torque >= 0.5 - 1e-6)                 # the bound is active
     assert solution.hamiltonian_variation < 1e-4
@@ -82,7 +82,7 @@ def test_paper_case_1_within_both_limits(one_mode_arm):
     assert solution.converged, solution.diagnostics
     assert np.all(solution.max_torque <= 0.06 + 1e-6)
     assert np.all(solution.max_speed <= 0.5 + 1e-4)
-    assert solution.problem.torque_smoothing == 0.0
+    assert solution.relaxation.torque.smoothing == 0.0
     assert solution.hamiltonian_variation < 1e-4
 
 
@@ -117,9 +117,9 @@ def test_a_neighbouring_solution_warm_starts_the_solve(problem, solution, one_mo
 def test_a_limit_walk_that_stops_short_is_a_failure(one_mode_arm, monkeypatch):
     """If the continuation cannot bring the limits down to the ones asked for, the solution of
     the looser problem it reached must not pass for a solution of this one."""
-    def stuck(problem, start, tol, max_nodes, say, **options):
-        looser = problem.with_torque_limit(2.0 * problem.torque_limit)
-        return looser, start, [{"walk": 0.0, "converged": True}]
+    def stuck(canonical, target, start, tol, max_nodes, say, **options):
+        looser = target.with_limits(2.0 * target.torque_limit, 0.0, None, 1.0, 1.0)
+        return canonical.relaxed(looser), start, [{"walk": 0.0, "converged": True}]
 
     monkeypatch.setattr(strategy, "limit_continuation", stuck)
     problem = PointToPoint(one_mode_arm, Tip(1.4, 0.0), GOAL, 3.0, Weights(50.0, 1.0, 50.0),

@@ -20,7 +20,7 @@ from ..errors import InputError, SingularPoseError
 from ..model.arm import FlexibleArm
 from .constraints import Constraints, RigidTipOnPath
 from .ends import JointEnd, PathEnd, Pose, Tip, resolve_end
-from .path_tracking import path_cost
+from .path_tracking import check_path, path_cost
 from .paths import TipPath
 from .point_to_point import _weights
 from .problem import Problem
@@ -50,10 +50,7 @@ class PathConstrained(Problem):
         if torque_limit is not None or speed_limit is not None:
             raise InputError("torque and speed limits are not available in the constrained "
                              "formulation; use PathTracking (the elastic one)")
-        if not isinstance(path, TipPath):
-            raise InputError(f"path must be a pinflex.paths.TipPath, got {type(path).__name__}")
-        if not isinstance(arm, FlexibleArm):
-            raise InputError(f"arm must be a FlexibleArm, got {type(arm).__name__}")
+        check_path(arm, path)
         if arm.n_joints < 3:
             raise InputError(f"the arm has {arm.n_joints} joints: holding its tip on a planar "
                              "path leaves no freedom to optimise (it needs at least 3)")

@@ -13,13 +13,20 @@ import numpy as np
 from ..errors import InputError
 from ..model.arm import FlexibleArm
 from .costs import CostSum, TipDeflection, TipTracking, TorqueEffort, WeightedTerm
-from .ends import Tip, resolve_end
+from .ends import Tip
 from .paths import TipPath
-from .point_to_point import _weights, limit_constraints
+from .point_to_point import _check_arm, _weights, limit_constraints, resolve_ends
 from .problem import Problem
 from .weights import PathWeights
 
-__all__ = ["PathTracking", "path_cost"]
+__all__ = ["PathTracking", "check_path", "path_cost"]
+
+
+def check_path(arm: object, path: object) -> None:
+    """``path`` a TipPath and ``arm`` a FlexibleArm, or an InputError naming the one that is not."""
+    if not isinstance(path, TipPath):
+        raise InputError(f"path must be a pinflex.paths.TipPath, got {type(path).__name__}")
+    _check_arm(arm)
 
 
 def path_cost(weights: PathWeights, path: TipPath) -> CostSum:
@@ -44,15 +51,9 @@ class PathTracking(Problem):
                  torque_smoothing: float = 0.0,
                  speed_limit: float | np.ndarray | None = None,
                  speed_barrier: float = 1e-3, speed_penalty: float = 1e3) -> None:
-        if not isinstance(path, TipPath):
-            raise InputError(f"path must be a pinflex.paths.TipPath, got {type(path).__name__}")
-        if not isinstance(arm, FlexibleArm):
-            raise InputError(f"arm must be a FlexibleArm, got {type(arm).__name__}")
+        check_path(arm, path)
         weights = _weights(weights, PathWeights)
-        start = resolve_end(arm, Tip(*path.start), "start", np.zeros(arm.n_joints))
-        reference = start.theta if goal_angles is None else arm._vector(
-            goal_angles, arm.n_joints, "goal_angles")
-        super().__init__(arm, start, resolve_end(arm, Tip(*path.end), "goal", reference),
+        super().__init__(arm, *resolve_ends(arm, Tip(*path.start), Tip(*path.end), goal_angles),
                          path.duration, path_cost(weights, path),
                          limit_constraints(arm, torque_limit, torque_smoothing, speed_limit,
                                            speed_barrier, speed_penalty))

@@ -16,11 +16,11 @@ from ..errors import InputError
 from ..model.arm import FlexibleArm
 from .constraints import Constraints, SpeedLimit, TorqueLimit, limit_vector
 from .costs import CostSum, JointSpeed, TipDeflection, TorqueEffort, WeightedTerm
-from .ends import Joints, Tip, resolve_end
+from .ends import End, Joints, Tip, resolve_end
 from .problem import Problem
 from .weights import Weights
 
-__all__ = ["PointToPoint", "limit_constraints"]
+__all__ = ["PointToPoint", "limit_constraints", "resolve_ends"]
 
 
 class PointToPoint(Problem):
@@ -54,18 +54,14 @@ class PointToPoint(Problem):
                  torque_smoothing: float = 0.0,
                  speed_limit: float | np.ndarray | None = None,
                  speed_barrier: float = 1e-3, speed_penalty: float = 1e3) -> None:
-        if not isinstance(arm, FlexibleArm):
-            raise InputError(f"arm must be a FlexibleArm, got {type(arm).__name__}")
+        _check_arm(arm)
         weights = _weights(weights, Weights)
-        start_end = resolve_end(arm, start, "start", np.zeros(arm.n_joints))
-        reference = start_end.theta if goal_angles is None else arm._vector(
-            goal_angles, arm.n_joints, "goal_angles")
         costs = CostSum((WeightedTerm("deflection", float(weights.w_phi), TipDeflection()),
                          WeightedTerm("torque", float(weights.w_tau), TorqueEffort()),
                          WeightedTerm("speed", float(weights.w_v), JointSpeed())))
-        super().__init__(arm, start_end, resolve_end(arm, goal, "goal", reference), duration,
-                         costs, limit_constraints(arm, torque_limit, torque_smoothing,
-                                                  speed_limit, speed_barrier, speed_penalty))
+        super().__init__(arm, *resolve_ends(arm, start, goal, goal_angles), duration, costs,
+                         limit_constraints(arm, torque_limit, torque_smoothing, speed_limit,
+                                           speed_barrier, speed_penalty))
 
     def describe(self) -> str:
         w = self.weights
@@ -73,6 +69,21 @@ class PointToPoint(Problem):
                 f"w_tau={w.w_tau:g}, w_v={w.w_v:g}{self._limits_text()}; start "
                 f"{self.start.position.round(4)} ({self.start.note}), goal "
                 f"{self.goal.position.round(4)} ({self.goal.note})")
+
+
+def _check_arm(arm: object) -> None:
+    if not isinstance(arm, FlexibleArm):
+        raise InputError(f"arm must be a FlexibleArm, got {type(arm).__name__}")
+
+
+def resolve_ends(arm: FlexibleArm, start: Tip | Joints, goal: Tip | Joints,
+                 goal_angles: np.ndarray | None) -> tuple[End, End]:
+    """The two ends; the goal's guess is the inverse kinematics nearest ``goal_angles``, or
+    by default nearest the start's angles."""
+    start_end = resolve_end(arm, start, "start", np.zeros(arm.n_joints))
+    reference = start_end.theta if goal_angles is None else arm._vector(
+        goal_angles, arm.n_joints, "goal_angles")
+    return start_end, resolve_end(arm, goal, "goal", reference)
 
 
 def _weights(weights: object, kind: type) -> object:

@@ -17,7 +17,7 @@ from scipy.integrate import cumulative_simpson, simpson
 
 from ..errors import InputError, PinflexError
 from ..io.serialisation import problem_from_dict, problem_to_dict
-from ..methods.pontryagin import Pontryagin
+from ..methods.pontryagin import Pontryagin, Relaxation
 from ..ocp.problem import Problem
 from .measures import TrajectoryMeasures
 
@@ -35,6 +35,9 @@ class Solution(TrajectoryMeasures):
     tau (n_t, N) N m; delta (n_t,) tip deflection, m; rigid_tip, elastic_tip (n_t, 2) m;
     hamiltonian (n_t,). Scalars: cost J, cost_terms (J split by term), converged.
     ``diagnostics`` holds the solver's account: stages, continuation steps, branches tried.
+    ``relaxation``: what Pontryagin's principle solved in place of the problem's own weights and
+    limits (:class:`pinflex.methods.pontryagin.Relaxation`: the limits' smooth treatment at the
+    end of the continuation, say); None for the problem's own.
     """
 
     problem: Problem
@@ -45,10 +48,11 @@ class Solution(TrajectoryMeasures):
     converged: bool
     branch: str = ""
     diagnostics: dict = field(default_factory=dict)
+    relaxation: Relaxation | None = None
 
     def __post_init__(self) -> None:
         problem = self.problem
-        canonical = Pontryagin(problem)
+        canonical = Pontryagin(problem, self.relaxation)
         u, f, _, running = canonical.canonical(self.x, self.costate, self.t)
         arm = problem.arm
         nj = arm.n_joints
@@ -97,8 +101,8 @@ class Solution(TrajectoryMeasures):
         variation is that of H - int_0^t dH/dt|explicit dt instead."""
         conserved = self.hamiltonian
         if self.problem.time_varying:
-            partial = Pontryagin(self.problem).hamiltonian_time_partial(self.x, self.costate,
-                                                                        self.t)
+            partial = Pontryagin(self.problem, self.relaxation).hamiltonian_time_partial(
+                self.x, self.costate, self.t)
             conserved = conserved - cumulative_simpson(partial, x=self.t, initial=0.0)
         centre = float(np.median(conserved))
         scale = max(abs(centre), abs(self.cost) / self.t[-1], 1e-300)
@@ -159,6 +163,7 @@ class Solution(TrajectoryMeasures):
                             parameters=self.parameters, u=self.u, tau=self.tau,
                             delta=self.delta, hamiltonian=self.hamiltonian)
         meta = {"format": FORMAT_VERSION, "problem": problem_to_dict(self.problem),
+                "relaxation": None if self.relaxation is None else self.relaxation.to_dict(),
                 "converged": self.converged, "branch": self.branch, "metrics": self.metrics(),
                 "diagnostics": self.diagnostics}
         path.with_suffix(".json").write_text(json.dumps(meta, indent=2, default=json_value))
@@ -179,9 +184,11 @@ def load_solution(path: str | Path) -> Solution:
     if meta.get("format") != FORMAT_VERSION:
         raise PinflexError(f"{meta_path}: unknown format {meta.get('format')!r}")
     problem = problem_from_dict(meta["problem"])
+    relaxation = meta.get("relaxation")
     return Solution(problem, arrays["t"], arrays["x"], arrays["costate"], arrays["parameters"],
                     converged=bool(meta["converged"]), branch=meta.get("branch", ""),
-                    diagnostics=meta.get("diagnostics", {}))
+                    diagnostics=meta.get("diagnostics", {}),
+                    relaxation=None if relaxation is None else Relaxation.from_dict(relaxation))
 
 
 def json_value(value: object) -> object:

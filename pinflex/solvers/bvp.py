@@ -1,6 +1,7 @@
-"""The Pontryagin solves that the strategy's stages share: from a guess (with a cheap probe
-first), from a close guess (with the strided Jacobian), a solution resampled as a guess, and
-what a BVP solution costs and peaks at."""
+"""The Pontryagin solves that the strategy's stages share, each of a transcription
+(:class:`pinflex.methods.pontryagin.Pontryagin`, a problem under a relaxation): from a guess
+(with a cheap probe first), from a close guess (with the strided Jacobian), a solution resampled
+as a guess, and what a BVP solution costs and peaks at."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from ..results.direct_solution import DirectSolution
 from ..results.solution import Solution
 
 __all__ = ["CLOSE_GUESS_JACOBIAN_STRIDE", "Guess", "cost", "peaks", "probed_solve", "resampled",
-           "scale_of", "solve_from_close", "warm_start"]
+           "solve_from_close", "warm_start"]
 
 #: From a close guess (a direct solution, a coarser solve), solve_bvp's Newton iterations
 #: evaluate the Jacobian at every 4th node only.
@@ -31,12 +32,11 @@ class Guess:
     parameters: np.ndarray
 
 
-def probed_solve(problem: Problem, t: np.ndarray, y: np.ndarray, p: np.ndarray,
+def probed_solve(canonical: Pontryagin, t: np.ndarray, y: np.ndarray, p: np.ndarray,
                  tol: float, max_nodes: int) -> BVPResult:
     """solve_bvp at ``tol`` from a guess, after a probe at 10 tol on at most a third of the
     nodes: a guess that is going nowhere (the wrong branch, say) fails the probe cheaply
     instead of refining to max_nodes first, and one that is not starts the real solve close."""
-    canonical = Pontryagin(problem)
     probe = solve_canonical(canonical, t, y, p, tol=min(10.0 * tol, 0.5),
                             max_nodes=max(max_nodes // 3, 2 * t.size))
     if not probe.success:
@@ -45,23 +45,17 @@ def probed_solve(problem: Problem, t: np.ndarray, y: np.ndarray, p: np.ndarray,
                            max_nodes=max_nodes)
 
 
-def solve_from_close(problem: Problem, t: np.ndarray, y: np.ndarray, p: np.ndarray,
+def solve_from_close(canonical: Pontryagin, t: np.ndarray, y: np.ndarray, p: np.ndarray,
                      tol: float, max_nodes: int, scale: np.ndarray, workers: int = 1
                      ) -> BVPResult:
     """solve_bvp from a close guess with the strided Jacobian
     (:data:`CLOSE_GUESS_JACOBIAN_STRIDE`), and with the full one if that fails."""
-    canonical = Pontryagin(problem)
     for stride in (CLOSE_GUESS_JACOBIAN_STRIDE, None):
         result = solve_canonical(canonical, t, y, p, tol=tol, max_nodes=max_nodes, scale=scale,
                                  workers=workers, jacobian_stride=stride)
         if result.success:
             break
     return result
-
-
-def scale_of(problem: Problem, t: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """:func:`pinflex.methods.pontryagin.rate_scale` of ``problem``'s canonical system."""
-    return rate_scale(Pontryagin(problem), t, y)
 
 
 def resampled(problem: Problem, guess: Solution | DirectSolution) -> Guess:
@@ -81,31 +75,32 @@ def resampled(problem: Problem, guess: Solution | DirectSolution) -> Guess:
     return Guess(t, y, guess.parameters.copy())
 
 
-def cost(problem: Problem, result: BVPResult | Guess) -> float:
+def cost(canonical: Pontryagin, result: BVPResult) -> float:
     """J of a BVP solution, by the trapezoid rule on 1201 instants of its interpolant."""
-    t = np.linspace(0.0, problem.duration, 1201)
+    t = np.linspace(0.0, canonical.duration, 1201)
     y = result.interpolant(t)
-    nx = problem.n_state
-    _, _, _, running = Pontryagin(problem).canonical(y[:nx].T, y[nx:].T, t)
+    nx = canonical.n_state
+    _, _, _, running = canonical.canonical(y[:nx].T, y[nx:].T, t)
     return float(np.trapezoid(running, t))
 
 
-def peaks(problem: Problem, result: BVPResult | Guess) -> tuple[np.ndarray, np.ndarray]:
+def peaks(canonical: Pontryagin, result: BVPResult | Guess) -> tuple[np.ndarray, np.ndarray]:
     """Peak |tau_i| and |dtheta_i| along a BVP solution (or guess), (N,) each."""
-    nx, nj, nq = problem.n_state, problem.arm.n_joints, problem.arm.nq
+    arm = canonical.arm
+    nx, nj, nq = canonical.n_state, arm.n_joints, arm.nq
     x, costate = result.y[:nx].T, result.y[nx:].T
-    u, *_ = Pontryagin(problem).canonical(x, costate, result.t)
-    _, tau = problem.arm.acceleration_control_batch(x, u)
+    u, *_ = canonical.canonical(x, costate, result.t)
+    _, tau = arm.acceleration_control_batch(x, u)
     return np.max(np.abs(tau), axis=0), np.max(np.abs(x[:, nq:nq + nj]), axis=0)
 
 
-def warm_start(problem: Problem, guess: Solution | DirectSolution, tol: float,
+def warm_start(canonical: Pontryagin, guess: Solution | DirectSolution, tol: float,
                max_nodes: int) -> BVPResult:
     """The coarse solve from a neighbouring problem's solution (:func:`resampled`), or from a
     direct solution of this one: that is close already, so it is solved at once in variables
     scaled by its sizes, without the probe."""
-    start = resampled(problem, guess)
+    start = resampled(canonical.problem, guess)
     if isinstance(guess, DirectSolution):
-        return solve_from_close(problem, start.t, start.y, start.parameters, tol, max_nodes,
-                                scale_of(problem, start.t, start.y))
-    return probed_solve(problem, start.t, start.y, start.parameters, tol, max_nodes)
+        return solve_from_close(canonical, start.t, start.y, start.parameters, tol, max_nodes,
+                                rate_scale(canonical, start.t, start.y))
+    return probed_solve(canonical, start.t, start.y, start.parameters, tol, max_nodes)

@@ -1,6 +1,8 @@
-"""Continuation: from an easier problem's solution to the problem's own, step by step, each
-step warm-started from the last and retried half-way on failure (Allgower and Georg,
-*Introduction to Numerical Continuation Methods*, chapter 1, for the natural-parameter walk).
+"""Continuation: from an easier relaxation of a problem to the problem's own, step by step,
+each step a new transcription of the same problem (a
+:class:`~pinflex.methods.pontryagin.Relaxation`), warm-started from the last and retried
+half-way on failure (Allgower and Georg, *Introduction to Numerical Continuation Methods*,
+chapter 1, for the natural-parameter walk).
 
 - :func:`weight_continuation`: large weights capped at 100 w_tau first, then walked
   geometrically to their targets;
@@ -16,32 +18,34 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..methods.pontryagin import BVPResult, Pontryagin, solve_canonical
+from ..methods.pontryagin import BVPResult, Pontryagin, Relaxation, rate_scale, solve_canonical
 from ..ocp.problem import Problem
 from ..results.direct_solution import DirectSolution
-from .bvp import Guess, cost, peaks, resampled, scale_of
+from .bvp import Guess, cost, peaks, resampled
 
-__all__ = ["limit_continuation", "limits_short_of", "start_at_limits", "weight_continuation"]
+__all__ = ["limit_continuation", "start_at_limits", "weight_continuation"]
 
 Progress = Callable[[str], None]
 
 
-def weight_continuation(problem: Problem, t: np.ndarray, y: np.ndarray, p: np.ndarray,
+def weight_continuation(canonical: Pontryagin, t: np.ndarray, y: np.ndarray, p: np.ndarray,
                         tol: float, max_nodes: int, failed: BVPResult, steps: list[dict],
                         say: Progress) -> tuple[BVPResult, list[dict]]:
-    """After the solve from the guess (t, y, p) ``failed``: from the weights capped at 100
-    w_tau (the torque terms' weight) to the problem's, (the last result, ``steps`` with one
-    record per step); ``failed`` itself where no weight is above the cap."""
-    target = problem.costs.weights
-    torque_terms = {item.name for item in problem.costs.items if item.term.torque_quadratic}
-    cap = 100.0 * problem.costs.torque_weight
+    """After the solve of ``canonical`` from the guess (t, y, p) ``failed``: from its weights
+    capped at 100 w_tau (the torque terms' weight) to its own, each step a relaxation of the
+    same problem, (the last result, ``steps`` with one record per step); ``failed`` itself where
+    no weight is above the cap."""
+    relaxation, costs = canonical.relaxation, canonical.problem.costs
+    target = relaxation.weights
+    torque_terms = {item.name for item in costs.items if item.term.torque_quadratic}
+    cap = 100.0 * sum(target[name] for name in torque_terms)
     easy = {name: value if name in torque_terms else min(value, cap)
             for name, value in target.items()}
     if easy == target:
         return failed, steps
     say(f"  continuation from {_weights_text(easy)}")
-    current = solve_canonical(Pontryagin(problem.with_weights(easy)), t, y, p, tol=tol,
-                              max_nodes=max_nodes)
+    current = solve_canonical(canonical.relaxed(relaxation.with_weights(easy)), t, y, p,
+                              tol=tol, max_nodes=max_nodes)
     steps.append({"weights": easy, "converged": current.success})
     if not current.success:
         return current, steps
@@ -49,10 +53,10 @@ def weight_continuation(problem: Problem, t: np.ndarray, y: np.ndarray, p: np.nd
     while s < 1.0:
         trial = min(1.0, s + step)
         weights = _between(easy, target, trial)
-        step_problem = problem.with_weights(weights)
-        attempt = solve_canonical(Pontryagin(step_problem), current.t, current.y,
-                                  current.parameters, tol=tol, max_nodes=max_nodes,
-                                  scale=scale_of(step_problem, current.t, current.y))
+        walked = canonical.relaxed(relaxation.with_weights(weights))
+        attempt = solve_canonical(walked, current.t, current.y, current.parameters, tol=tol,
+                                  max_nodes=max_nodes,
+                                  scale=rate_scale(walked, current.t, current.y))
         steps.append({"weights": weights, "converged": attempt.success, "homotopy": trial})
         if attempt.success:
             current, s, step = attempt, trial, min(1.0, 1.5 * step)
@@ -83,12 +87,12 @@ WIDTHS = (0.1, 0.03, 0.01, 0.003, 0.001, 0.0)      # torque saturation width / l
 BARRIERS = (1.0, 0.3, 0.1, 0.03, 0.01, 0.003)      # speed barrier weight / its first value
 
 
-def limit_continuation(problem: Problem, start: BVPResult | Guess, tol: float,
-                       max_nodes: int, say: Progress, barrier: float | None = None,
-                       at_limits: bool = False
-                       ) -> tuple[Problem, BVPResult, list[dict]]:
-    """From the unconstrained solution to the problem's limits, in two walks, each step
-    warm-started and retried half-way on failure:
+def limit_continuation(canonical: Pontryagin, target: Relaxation, start: BVPResult | Guess,
+                       tol: float, max_nodes: int, say: Progress, barrier: float | None = None,
+                       at_limits: bool = False) -> tuple[Pontryagin, BVPResult, list[dict]]:
+    """From the solution ``start`` of ``canonical`` (free of limits) to the limits of
+    ``target``, in two walks of relaxations of the same problem, each step warm-started and
+    retried half-way on failure:
 
     1. the limits themselves, from just beyond the unconstrained peaks (torque, speed) down to
        their targets, geometrically, with a smoothed torque saturation 0.1 of the limit wide
@@ -98,56 +102,43 @@ def limit_continuation(problem: Problem, start: BVPResult | Guess, tol: float,
        1e6 times the barrier's first weight).
 
     If the last steps fail, the last converged one stands (its torques and speeds are still
-    within the limits) and the diagnostics say so.
+    within the limits) and the diagnostics say so. Returns (the transcription reached, its
+    result, a record per step).
 
     ``at_limits``: ``start`` (a guess from a direct solution, say) already holds the limits;
     only the sharpening walks, from the barrier weight ``barrier``."""
-    torque_target, speed_target = problem.torque_limit, problem.speed_limit
+    torque_target, speed_target = target.torque_limit, target.speed_limit
+    problem = canonical.problem
     if at_limits:
         torque_start, speed_start, mu0 = torque_target, speed_target, barrier
     else:
-        free = problem.without_limits()
-        torque_peak, speed_peak = peaks(free, start)
+        torque_peak, speed_peak = peaks(canonical, start)
         torque_start = None if torque_target is None else np.maximum(torque_target,
                                                                      1.1 * torque_peak)
         speed_start = None if speed_target is None else np.maximum(speed_target,
                                                                    1.1 * speed_peak)
-        mu0 = 0.01 * abs(cost(free, start)) / problem.duration / problem.arm.n_joints
+        mu0 = 0.01 * abs(cost(canonical, start)) / problem.duration / problem.arm.n_joints
 
     def walk(a: np.ndarray | None, b: np.ndarray | None, s: float) -> np.ndarray | None:
         return None if a is None else np.exp((1.0 - s) * np.log(a) + s * np.log(b))
 
-    def level(values: tuple[float, ...], k: float) -> float:
-        low, high = int(np.floor(k)), int(np.ceil(k))
-        a, b = values[low], values[high]
-        if a > 0 and b > 0:
-            return float(np.exp(np.log(a) + (k - low) * (np.log(b) - np.log(a))))
-        return a + (k - low) * (b - a)
-
-    def problem_at(s: float, k: float) -> Problem:
+    def step_at(s: float, k: float) -> Pontryagin:
         torque, speed = walk(torque_start, torque_target, s), walk(speed_start, speed_target, s)
-        candidate = problem.with_torque_limit(
-            torque, smoothing=0.0 if torque is None else level(WIDTHS, k) * float(np.max(torque)))
-        return candidate if speed is None else candidate.with_speed_limit(
-            speed, barrier=mu0 * level(BARRIERS, k), penalty=1e6 * mu0)
+        smoothing = 0.0 if torque is None else _level(WIDTHS, k) * float(np.max(torque))
+        return canonical.relaxed(target.with_limits(torque, smoothing, speed,
+                                                    mu0 * _level(BARRIERS, k), 1e6 * mu0))
 
     path = [(0.0, 0.0), (1.0, 0.0)] + [(1.0, float(k)) for k in range(1, len(WIDTHS))]
     if at_limits:
         path = path[1:]
-    current, current_problem, steps, done, reached, attempt = start, None, [], 0, None, start
+    current, reached_step, steps, done, reached, attempt = start, None, [], 0, None, start
     while done < len(path):
-        trial = problem_at(*path[done])
-        attempt = solve_canonical(Pontryagin(trial), current.t, current.y, current.parameters,
-                                  tol=tol, max_nodes=max_nodes,
-                                  scale=scale_of(trial, current.t, current.y))
-        steps.append({"walk": path[done][0], "sharpening": path[done][1],
-                      "torque_limit": None if trial.torque_limit is None
-                      else trial.torque_limit.tolist(), "torque_smoothing": trial.torque_smoothing,
-                      "speed_limit": None if trial.speed_limit is None
-                      else trial.speed_limit.tolist(), "speed_barrier": trial.speed_barrier,
-                      "converged": attempt.success})
+        trial = step_at(*path[done])
+        attempt = solve_canonical(trial, current.t, current.y, current.parameters, tol=tol,
+                                  max_nodes=max_nodes, scale=rate_scale(trial, current.t, current.y))
+        steps.append(_step_record(path[done], trial.relaxation, attempt.success))
         if attempt.success:
-            current, current_problem, reached = attempt, trial, path[done]
+            current, reached_step, reached = attempt, trial, path[done]
             done += 1
             say(f"  limits: walk {path[done - 1][0]:.2f}, sharpening {path[done - 1][1]:.2f} "
                 "converged")
@@ -158,35 +149,44 @@ def limit_continuation(problem: Problem, start: BVPResult | Guess, tol: float,
         if abs(s1 - s0) < 1e-3 and abs(k1 - k0) < 1e-2:
             break
         path.insert(done, (0.5 * (s0 + s1), 0.5 * (k0 + k1)))
-    if current_problem is None:
-        return problem_at(*path[0]), attempt, steps
-    return current_problem, current, steps
+    if reached_step is None:
+        return step_at(*path[0]), attempt, steps
+    return reached_step, current, steps
 
 
-def limits_short_of(reached: Problem, target: Problem) -> str:
-    """'' when ``reached`` holds ``target``'s torque and speed limits, else what it holds."""
-    gaps = []
-    for name in ("torque_limit", "speed_limit"):
-        wanted, held = getattr(target, name), getattr(reached, name)
-        if wanted is not None and (held is None or np.any(held > wanted * (1.0 + 1e-9))):
-            gaps.append(f"{name} {np.round(held, 4).tolist()} instead of "
-                        f"{np.round(wanted, 4).tolist()}")
-    return "; ".join(gaps)
+def _level(values: tuple[float, ...], k: float) -> float:
+    """values at the fractional index k, geometrically between positive neighbours."""
+    low, high = int(np.floor(k)), int(np.ceil(k))
+    a, b = values[low], values[high]
+    if a > 0 and b > 0:
+        return float(np.exp(np.log(a) + (k - low) * (np.log(b) - np.log(a))))
+    return a + (k - low) * (b - a)
+
+
+def _step_record(position: tuple[float, float], relaxation: Relaxation, converged: bool) -> dict:
+    """A limit-continuation step: where on the two walks, the limits and their treatment."""
+    torque, speed = relaxation.torque, relaxation.speed
+    return {"walk": position[0], "sharpening": position[1],
+            "torque_limit": None if torque is None else torque.limit.tolist(),
+            "torque_smoothing": 0.0 if torque is None else torque.smoothing,
+            "speed_limit": None if speed is None else speed.limit.tolist(),
+            "speed_barrier": None if speed is None else speed.barrier, "converged": converged}
 
 
 def start_at_limits(problem: Problem, direct: DirectSolution, tol: float, max_nodes: int,
-                    say: Progress) -> tuple[tuple[Problem, BVPResult], dict]:
-    """The limited problem from a direct solution that holds its limits: the sharpening walk
-    of :func:`limit_continuation` alone, from the smoothed saturation and the barrier's first
+                    say: Progress) -> tuple[tuple[Pontryagin, BVPResult], dict]:
+    """The problem from a direct solution that holds its limits: the sharpening walk of
+    :func:`limit_continuation` alone, from the smoothed saturation and the barrier's first
     weight at the limits themselves."""
     guess = resampled(problem, direct)
     mu0 = 0.01 * abs(direct.cost) / problem.duration / problem.arm.n_joints
-    candidate, result, steps = limit_continuation(problem, guess, tol, max_nodes, say,
-                                                  barrier=mu0, at_limits=True)
-    short = limits_short_of(candidate, problem) if result.success else ""
+    target = Relaxation.of(problem)
+    reached, result, steps = limit_continuation(Pontryagin(problem, target.free()), target, guess,
+                                                tol, max_nodes, say, barrier=mu0, at_limits=True)
+    short = reached.relaxation.limits_short_of(problem) if result.success else ""
     info = {"limit_continuation": steps}
     if short:
         result = replace(result, success=False,
                          message=f"the continuation stopped short of the limits: {short}")
     info["result"] = result.describe()
-    return (candidate, result), info
+    return (reached, result), info

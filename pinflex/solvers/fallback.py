@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from ..methods.pontryagin import BVPResult
+from ..methods.pontryagin import BVPResult, Pontryagin
 from ..ocp.problem import Problem
 from .bvp import warm_start
 from .continuation import start_at_limits
@@ -16,21 +16,21 @@ __all__ = ["direct_rescue"]
 Progress = Callable[[str], None]
 
 
-def direct_rescue(problem: Problem, base: Problem, tol: float, max_nodes: int,
-                  say: Progress) -> tuple[tuple[Problem, BVPResult] | None, dict]:
-    """Direct collocation of ``problem`` on 100 intervals at IPOPT tol 1e-8, then the coarse
-    Pontryagin solve from it (at the limits, by the sharpening walk, where ``problem`` has
-    limits that its free version ``base`` lacks): ((problem solved, coarse result) or None,
-    diagnostics)."""
+def direct_rescue(problem: Problem, tol: float, max_nodes: int, say: Progress
+                  ) -> tuple[tuple[Pontryagin, BVPResult] | None, dict]:
+    """Direct collocation of ``problem`` on 100 intervals at IPOPT tol 1e-8 (its limits as
+    bounds), then the coarse Pontryagin solve from it (at the limits, by the sharpening walk,
+    where the problem has any): ((transcription solved, coarse result) or None, diagnostics)."""
     direct = direct_solution(problem, 100, 1e-8)
     say(f"  {direct.summary()}")
     info = {"direct": direct.summary()}
     if not direct.converged:
         return None, info
-    if base is problem:
-        result = warm_start(problem, direct, tol, max_nodes)
+    if problem.torque_limit is None and problem.speed_limit is None:
+        canonical = Pontryagin(problem)
+        result = warm_start(canonical, direct, tol, max_nodes)
         info["result"] = result.describe()
-        return ((problem, result) if result.success else None), info
+        return ((canonical, result) if result.success else None), info
     rescued, more = start_at_limits(problem, direct, tol, max_nodes, say)
     info.update(more)
     return (rescued if rescued[1].success else None), info

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import ConvergenceWarning
 from ..methods.guesses import initial_guess
-from ..methods.pontryagin import BVPResult
+from ..methods.pontryagin import BVPResult, Pontryagin
 from ..ocp.problem import Problem
 from ..results.solution import Solution
 from .records import stage_record
@@ -46,20 +46,22 @@ class Failure:
     REFINEMENT = "refinement_failed"
 
 
-def finish(candidate: Problem, coarse: BVPResult, run: Settings, diagnostics: dict) -> Solution:
+def finish(canonical: Pontryagin, coarse: BVPResult, run: Settings,
+           diagnostics: dict) -> Solution:
     """Refine a coarse solution to ``run.tol`` and wrap it (or the failure) in a Solution."""
-    run.say(f"best: branch {candidate.branch_label(coarse.y[:candidate.arm.n_joints, -1])}; "
+    problem = canonical.problem
+    run.say(f"best: branch {problem.branch_label(coarse.y[:problem.arm.n_joints, -1])}; "
             f"refining to tol {run.tol:g}")
-    fine, stages = refine(candidate, coarse, run.tol, run.coarse_tol, run.max_nodes, run.workers,
+    fine, stages = refine(canonical, coarse, run.tol, run.coarse_tol, run.max_nodes, run.workers,
                           run.say)
     diagnostics["refinement"] = stage_record(fine)
     diagnostics["refinement_stages"] = stages
     diagnostics["seconds"] = time.perf_counter() - run.start
     run.say(f"done in {diagnostics['seconds']:.1f} s: {fine.describe()}")
     if not fine.success:
-        return failure(candidate, fine, diagnostics, Failure.REFINEMENT,
+        return failure(canonical, fine, diagnostics, Failure.REFINEMENT,
                        "the refinement to tol did not converge")
-    return solution_of(candidate, fine, True, diagnostics)
+    return solution_of(canonical, fine, True, diagnostics)
 
 
 def sample_times(problem: Problem, mesh: np.ndarray) -> np.ndarray:
@@ -74,18 +76,20 @@ def sample_times(problem: Problem, mesh: np.ndarray) -> np.ndarray:
     return times
 
 
-def solution_of(problem: Problem, result: BVPResult, converged: bool,
+def solution_of(canonical: Pontryagin, result: BVPResult, converged: bool,
                 diagnostics: dict) -> Solution:
-    """A BVP result as a Solution, sampled on :func:`sample_times`."""
+    """A BVP result of ``canonical`` as a Solution of its problem and relaxation, sampled on
+    :func:`sample_times`."""
+    problem = canonical.problem
     t = sample_times(problem, result.t)
     y = result.interpolant(t)
     nx = problem.n_state
     return Solution(problem, t, y[:nx].T.copy(), y[nx:].T.copy(), result.parameters,
                     converged=converged, branch=problem.branch_label(y[:problem.arm.n_joints, -1]),
-                    diagnostics=diagnostics)
+                    diagnostics=diagnostics, relaxation=canonical.relaxation)
 
 
-def failure(problem: Problem, result: BVPResult | str, diagnostics: dict, kind: str,
+def failure(canonical: Pontryagin, result: BVPResult | str, diagnostics: dict, kind: str,
             reason: str) -> Solution:
     """The failed solve as a Solution: the last result (or, where there is none, the default
     guess) with ``converged = False``, the ``kind`` (:class:`Failure`) and ``reason`` in the
@@ -96,8 +100,10 @@ def failure(problem: Problem, result: BVPResult | str, diagnostics: dict, kind: 
     warnings.warn(f"pinflex.solve did not converge: {reason}: {detail}", ConvergenceWarning,
                   stacklevel=3)
     if isinstance(result, str):
+        problem = canonical.problem
         t, y, p = initial_guess(problem)
         nx = problem.n_state
         return Solution(problem, t, y[:nx].T.copy(), y[nx:].T.copy(), p, converged=False,
-                        branch=problem.branch_label(), diagnostics=diagnostics)
-    return solution_of(problem, result, False, diagnostics)
+                        branch=problem.branch_label(), diagnostics=diagnostics,
+                        relaxation=canonical.relaxation)
+    return solution_of(canonical, result, False, diagnostics)

@@ -14,9 +14,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..methods.pontryagin import BVPResult
-from ..ocp.problem import Problem
-from .bvp import scale_of, solve_from_close
+from ..methods.pontryagin import BVPResult, Pontryagin, rate_scale
+from .bvp import solve_from_close
 from .records import stage_record
 
 __all__ = ["predicted_mesh", "refine"]
@@ -24,33 +23,33 @@ __all__ = ["predicted_mesh", "refine"]
 Progress = Callable[[str], None]
 
 
-def refine(problem: Problem, coarse: BVPResult, tol: float, coarse_tol: float,
+def refine(canonical: Pontryagin, coarse: BVPResult, tol: float, coarse_tol: float,
            max_nodes: int, workers: int, say: Progress) -> tuple[BVPResult, list[dict]]:
     """From the coarse solution to ``tol`` in variables scaled by each component's size
     (:func:`pinflex.methods.pontryagin.rate_scale`): (the final result, a record per stage).
     Both solves start from a close guess, with the strided Jacobian
     (:func:`~.bvp.solve_from_close`)."""
-    scale = scale_of(problem, coarse.t, coarse.y)
+    scale = rate_scale(canonical, coarse.t, coarse.y)
     current, stages = coarse, []
     middle = 0.1 * coarse_tol
     if tol < middle:
-        current = _refined_solve(problem, coarse, middle, max_nodes, scale, workers)
+        current = _refined_solve(canonical, coarse, middle, max_nodes, scale, workers)
         stages.append(stage_record(current))
         say(f"  refinement at tol {middle:g}: {current.describe()}")
         if not current.success:
             current = coarse
-    fine = _refined_solve(problem, current, tol, max_nodes, scale, workers)
+    fine = _refined_solve(canonical, current, tol, max_nodes, scale, workers)
     stages.append(stage_record(fine))
     return fine, stages
 
 
-def _refined_solve(problem: Problem, start: BVPResult, tol: float, max_nodes: int,
+def _refined_solve(canonical: Pontryagin, start: BVPResult, tol: float, max_nodes: int,
                    scale: np.ndarray, workers: int) -> BVPResult:
     """solve_bvp at ``tol`` from ``start`` on the mesh predicted from its residuals (on its
     own mesh where the prediction exceeds max_nodes)."""
     t = predicted_mesh(start.t, start.residuals, tol)
     t = t if t.size <= max_nodes else start.t
-    return solve_from_close(problem, t, start.interpolant(t), start.parameters, tol, max_nodes,
+    return solve_from_close(canonical, t, start.interpolant(t), start.parameters, tol, max_nodes,
                             scale, workers)
 
 

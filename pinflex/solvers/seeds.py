@@ -15,12 +15,13 @@ import multiprocessing
 import warnings
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 
 import numpy as np
 
 from ..errors import ConvergenceWarning
 from ..methods.guesses import initial_guess
-from ..methods.pontryagin import BVPResult
+from ..methods.pontryagin import BVPResult, Pontryagin
 from ..ocp.kinematics import inverse_kinematics
 from ..ocp.problem import Problem
 from ..results.direct_solution import DirectSolution
@@ -71,13 +72,29 @@ def branch_candidates(problem: Problem) -> list[Problem]:
 
 def in_processes(function: Callable, arguments: list[tuple], workers: int) -> list:
     """[function(*a) for a in arguments], shared among ``workers`` processes forked from this
-    one when there are several calls (serially where fork is unavailable)."""
+    one when there are several calls (serially where fork is unavailable). The workers inherit
+    the calls rather than receive them pickled, so a problem with a user's callable travels;
+    the results come back pickled."""
     if workers <= 1 or len(arguments) <= 1 or "fork" not in multiprocessing.get_all_start_methods():
         return [function(*a) for a in arguments]
-    context = multiprocessing.get_context("fork")
-    with ProcessPoolExecutor(min(workers, len(arguments)), context) as pool:
-        futures = [pool.submit(function, *a) for a in arguments]
-        return [future.result() for future in futures]
+    global _TASKS
+    _TASKS = (function, arguments)
+    try:
+        # the pool forks its workers when the tasks are submitted, after _TASKS is set
+        with ProcessPoolExecutor(min(workers, len(arguments)),
+                                 multiprocessing.get_context("fork")) as pool:
+            futures = [pool.submit(_task, k) for k in range(len(arguments))]
+            return [future.result() for future in futures]
+    finally:
+        _TASKS = None
+
+
+_TASKS: tuple[Callable, list[tuple]] | None = None
+
+
+def _task(k: int) -> object:
+    function, arguments = _TASKS
+    return function(*arguments[k])
 
 
 def direct_solution(problem: Problem, intervals: int, tol: float,
@@ -88,6 +105,13 @@ def direct_solution(problem: Problem, intervals: int, tol: float,
         return solve_direct(problem, intervals, tol=tol, max_iterations=max_iterations)
 
 
+def _direct_seed(problem: Problem, intervals: int, tol: float,
+                 max_iterations: int) -> DirectSolution:
+    """:func:`direct_solution` without its problem, which the caller has (so that the result
+    travels back from a worker whatever the problem holds)."""
+    return replace(direct_solution(problem, intervals, tol, max_iterations), problem=None)
+
+
 def direct_seed(problem: Problem, branches: bool, workers: int, say: Progress
                 ) -> tuple[DirectSolution, list[dict]]:
     """The cheapest direct solution (:data:`SEED_INTERVALS` intervals, IPOPT tol 1e-6, at most
@@ -96,8 +120,9 @@ def direct_seed(problem: Problem, branches: bool, workers: int, say: Progress
     record per seed). With none converged, the first is returned (and solve falls back on the
     branch seeds' Pontryagin solves)."""
     candidates = branch_candidates(problem) if branches else [problem]
-    seeds = in_processes(direct_solution, [(c, SEED_INTERVALS, 1e-6, SEED_ITERATIONS)
-                                           for c in candidates], workers)
+    seeds = [replace(seed, problem=candidate) for candidate, seed in zip(candidates, in_processes(
+        _direct_seed, [(c, SEED_INTERVALS, 1e-6, SEED_ITERATIONS) for c in candidates],
+        workers))]
     nj, trials = problem.arm.n_joints, []
     for candidate, seed in zip(candidates, seeds):
         final = seed.x[-1, :nj]
@@ -110,7 +135,7 @@ def direct_seed(problem: Problem, branches: bool, workers: int, say: Progress
     return (min(converged, key=lambda seed: seed.cost) if converged else seeds[0]), trials
 
 
-def coarse_solves(candidates: list[Problem], tol: float, max_nodes: int, workers: int,
+def coarse_solves(candidates: list[Pontryagin], tol: float, max_nodes: int, workers: int,
                   say: Progress) -> list[tuple[BVPResult, list[dict]]]:
     """:func:`coarse_solve` for each candidate, shared among ``workers`` processes (each then
     reports only when it is done)."""
@@ -119,14 +144,14 @@ def coarse_solves(candidates: list[Problem], tol: float, max_nodes: int, workers
                                        for candidate in candidates], workers)
 
 
-def coarse_solve(problem: Problem, tol: float, max_nodes: int,
+def coarse_solve(canonical: Pontryagin, tol: float, max_nodes: int,
                  say: Progress | None) -> tuple[BVPResult, list[dict]]:
     """Pontryagin's solve at the coarse ``tol`` from the problem's default guess, and the
     weight continuation if it fails: (result, continuation steps)."""
     say = say or (lambda message: None)
-    t, y, p = initial_guess(problem)
-    direct = probed_solve(problem, t, y, p, tol, max_nodes)
-    steps = [{"weights": problem.costs.weights, "converged": direct.success}]
+    t, y, p = initial_guess(canonical.problem)
+    direct = probed_solve(canonical, t, y, p, tol, max_nodes)
+    steps = [{"weights": dict(canonical.relaxation.weights), "converged": direct.success}]
     if direct.success:
         return direct, steps
-    return weight_continuation(problem, t, y, p, tol, max_nodes, direct, steps, say)
+    return weight_continuation(canonical, t, y, p, tol, max_nodes, direct, steps, say)

@@ -29,12 +29,12 @@ from collections.abc import Callable
 import numpy as np
 
 from ..errors import InputError
-from ..methods.pontryagin import BVPResult, default_workers
+from ..methods.pontryagin import BVPResult, Pontryagin, Relaxation, default_workers
 from ..ocp.problem import Problem
 from ..results.direct_solution import DirectSolution
 from ..results.solution import Solution
 from .bvp import cost, warm_start
-from .continuation import limit_continuation, limits_short_of, start_at_limits
+from .continuation import limit_continuation, start_at_limits
 from .fallback import direct_rescue
 from .outcome import Failure, Settings, failure, finish
 from .records import Stage, failed_result, trial_record
@@ -43,8 +43,8 @@ from .seeds import branch_candidates, coarse_solves, direct_seed, seeds_every_br
 __all__ = ["solve"]
 
 Progress = Callable[[str], None]
-#: A coarse solution: (the problem it solves, its BVP result, its J).
-Coarse = tuple[Problem, BVPResult, float]
+#: A coarse solution: (the transcription it solves, its BVP result, its J).
+Coarse = tuple[Pontryagin, BVPResult, float]
 
 
 def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
@@ -70,7 +70,6 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
                    default_workers() if workers is None else workers,
                    progress or (lambda message: None), time.perf_counter())
     limited = problem.torque_limit is not None or problem.speed_limit is not None
-    base = problem.without_limits() if limited else problem
     trials: list[dict] = []
     best = None
     if isinstance(guess, DirectSolution) and limited:
@@ -78,12 +77,12 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
         if solved is not None:
             return solved
     elif guess is not None or seed == "direct":
-        best = _warm_start(base, guess, branches, run, trials)
+        best = _warm_start(problem, guess, branches, run, trials)
     if best is None:                 # the branch seeds only without a warm start, or after it
-        best = _branch_seeds(base, branches, run, trials)
+        best = _branch_seeds(problem, branches, run, trials)
     diagnostics = {"branches": trials, "tol": tol, "coarse_tol": coarse_tol}
     if best is None:
-        candidate, coarse = base, None
+        candidate, coarse = _free(problem), None
         kind, reason, failed = Failure.NO_BRANCH, "no branch converged at the coarse tolerance", \
             failed_result(trials)
     else:
@@ -94,8 +93,7 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
                                                           diagnostics)
     if reason and fallback:
         run.say(f"{reason}: falling back on direct collocation")
-        rescued, info = direct_rescue(problem, base, run.coarse_tol, run.coarse_max_nodes,
-                                      run.say)
+        rescued, info = direct_rescue(problem, run.coarse_tol, run.coarse_max_nodes, run.say)
         diagnostics["direct_fallback"] = {"reason": reason, **info}
         if rescued is not None:
             (candidate, coarse), reason = rescued, ""
@@ -133,68 +131,78 @@ def _warm_start_at_limits(problem: Problem, guess: DirectSolution, run: Settings
                                            "coarse_tol": run.coarse_tol})
 
 
-def _warm_start(base: Problem, guess: Solution | DirectSolution | None, branches: bool,
+def _free(problem: Problem) -> Pontryagin:
+    """The problem's transcription without its limits: the seeds' and the coarse stage's (the
+    limit continuation brings the limits in)."""
+    return Pontryagin(problem, Relaxation.of(problem).free())
+
+
+def _warm_start(problem: Problem, guess: Solution | DirectSolution | None, branches: bool,
                 run: Settings, trials: list[dict]) -> Coarse | None:
-    """The coarse solve from ``guess``, or from the cheapest direct seed without one."""
-    nj, stage, start = base.arm.n_joints, Stage.WARM_START, ""
+    """The coarse solve from ``guess``, or from the cheapest direct seed without one (the
+    seeds solve the problem without its limits)."""
+    nj, stage, start = problem.arm.n_joints, Stage.WARM_START, ""
     if guess is None:
-        guess, seeds = direct_seed(base, branches and seeds_every_branch(base), run.workers,
-                                   run.say)
+        unlimited = problem.without_limits()
+        guess, seeds = direct_seed(unlimited, branches and seeds_every_branch(problem),
+                                   run.workers, run.say)
         trials.extend(seeds)
-        stage, start = Stage.FROM_DIRECT_SEED, base.branch_label(guess.x[-1, :nj])
-    label = trial_record(stage, start, base, False, None, None, "")["seed_branch"]
+        stage, start = Stage.FROM_DIRECT_SEED, problem.branch_label(guess.x[-1, :nj])
+    label = trial_record(stage, start, problem, False, None, None, "")["seed_branch"]
     if isinstance(guess, DirectSolution) and not guess.converged:
-        trials.append(trial_record(stage, start, base, False, None, None, guess.summary()))
+        trials.append(trial_record(stage, start, problem, False, None, None, guess.summary()))
         return None
-    warm = warm_start(base, guess, run.coarse_tol, run.coarse_max_nodes)
-    value = cost(base, warm) if warm.success else None
-    trials.append(trial_record(stage, start, base, warm.success, value, warm.y[:nj, -1],
+    canonical = _free(problem)
+    warm = warm_start(canonical, guess, run.coarse_tol, run.coarse_max_nodes)
+    value = cost(canonical, warm) if warm.success else None
+    trials.append(trial_record(stage, start, problem, warm.success, value, warm.y[:nj, -1],
                                warm.describe()))
     run.say(f"{label}: " + (f"J = {value:.6g}" if warm.success
                             else "failed; trying the default guesses"))
-    return (base, warm, value) if warm.success else None
+    return (canonical, warm, value) if warm.success else None
 
 
-def _branch_seeds(base: Problem, branches: bool, run: Settings, trials: list[dict]
+def _branch_seeds(problem: Problem, branches: bool, run: Settings, trials: list[dict]
                   ) -> Coarse | None:
-    """Pontryagin's coarse solves from each branch's default guess; the cheapest converged."""
+    """Pontryagin's coarse solves from each branch's default guess, without the limits; the
+    cheapest converged."""
     best = None
-    candidates = branch_candidates(base) if branches else [base]
+    candidates = branch_candidates(problem) if branches else [problem]
     run.say(f"coarse solves (tol {run.coarse_tol:g}) from the guesses on branch"
             f"{'es' if len(candidates) > 1 else ''} "
             + ", ".join(candidate.branch_label() for candidate in candidates))
-    results = coarse_solves(candidates, run.coarse_tol, run.coarse_max_nodes, run.workers,
+    transcriptions = [_free(candidate) for candidate in candidates]
+    results = coarse_solves(transcriptions, run.coarse_tol, run.coarse_max_nodes, run.workers,
                             run.say)
-    for candidate, (result, steps) in zip(candidates, results):
+    for candidate, canonical, (result, steps) in zip(candidates, transcriptions, results):
         seed = candidate.branch_label()
-        value = cost(candidate, result) if result.success else None
-        final = result.y[:base.arm.n_joints, -1]
+        value = cost(canonical, result) if result.success else None
+        final = result.y[:problem.arm.n_joints, -1]
         trials.append(trial_record(Stage.BRANCH_SEED, seed, candidate, result.success, value,
                                    final, result.describe(), steps))
         run.say(f"guess on branch {seed}: " + (
             f"J = {value:.6g}, ends on branch {candidate.branch_label(final)} at "
             f"{np.round(final, 3).tolist()}" if result.success else "failed"))
         if result.success and (best is None or value < best[2]):
-            best = (candidate, result, value)
+            best = (canonical, result, value)
     return best
 
 
-def _limits(problem: Problem, candidate: Problem, coarse: BVPResult, run: Settings,
-            diagnostics: dict) -> tuple[Problem, BVPResult, str, str, BVPResult | None]:
-    """The limit continuation from the free optimum: (problem reached, its result, failure
-    kind, reason and result; '' and None where it reached the limits)."""
-    target = candidate.with_torque_limit(problem.torque_limit).with_speed_limit(
-        problem.speed_limit)
-    candidate, coarse, steps = limit_continuation(target, coarse, run.coarse_tol,
-                                                  run.coarse_max_nodes, run.say)
+def _limits(problem: Problem, candidate: Pontryagin, coarse: BVPResult, run: Settings,
+            diagnostics: dict) -> tuple[Pontryagin, BVPResult, str, str, BVPResult | None]:
+    """The limit continuation from the free optimum: (transcription reached, its result,
+    failure kind, reason and result; '' and None where it reached the limits)."""
+    candidate, coarse, steps = limit_continuation(
+        candidate, Relaxation.of(candidate.problem), coarse, run.coarse_tol,
+        run.coarse_max_nodes, run.say)
     diagnostics["limit_continuation"] = steps
     if not coarse.success:
         return (candidate, coarse, Failure.LIMITS_DIVERGED,
                 "the continuation to the limits did not converge", coarse)
-    short = limits_short_of(candidate, target)
+    short = candidate.relaxation.limits_short_of(problem)
     if short:
-        diagnostics["limits_reached"] = {"torque_limit": candidate.torque_limit,
-                                         "speed_limit": candidate.speed_limit}
+        diagnostics["limits_reached"] = {"torque_limit": candidate.relaxation.torque_limit,
+                                         "speed_limit": candidate.relaxation.speed_limit}
         # the walk stopped before the limits asked for: a solution of a looser problem must
         # not pass for one of this one
         return (candidate, coarse, Failure.LIMITS_SHORT,

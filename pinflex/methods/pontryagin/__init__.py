@@ -9,7 +9,8 @@ from .canonical import (
     rate_scale,
     solve_canonical,
 )
+from .relaxation import Relaxation
 from .transcription import Pontryagin
 
-__all__ = ["BVPResult", "CanonicalProblem", "CanonicalSystem", "Pontryagin", "default_workers",
-           "rate_scale", "solve_canonical"]
+__all__ = ["BVPResult", "CanonicalProblem", "CanonicalSystem", "Pontryagin", "Relaxation",
+           "default_workers", "rate_scale", "solve_canonical"]

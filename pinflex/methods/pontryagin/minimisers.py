@@ -240,11 +240,13 @@ class PathMinimiser(LinearMinimiser):
         return self.constraint.time_partial(mu, t, self.constraint.path.duration)
 
 
-def minimiser_for(problem: Problem, w_tau: float, data: ArmData) -> LinearMinimiser:
-    """The minimiser of H that ``problem``'s constraints call for (the one place it is chosen)."""
+def minimiser_for(problem: Problem, w_tau: float, data: ArmData,
+                  torque: TorqueLimit | None) -> LinearMinimiser:
+    """The minimiser of H that ``problem``'s constraints call for, with the torque limit
+    ``torque`` in force (the one place it is chosen)."""
     arm, constraints = problem.arm, problem.constraints
     if constraints.path is not None:
         return PathMinimiser(arm, data, w_tau, constraints.path, problem.goal.theta)
-    if constraints.torque is not None:
-        return SaturatedMinimiser(arm, data, w_tau, constraints.torque)
+    if torque is not None:
+        return SaturatedMinimiser(arm, data, w_tau, torque)
     return LinearMinimiser(arm, data, w_tau)

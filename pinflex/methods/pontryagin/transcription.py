@@ -27,34 +27,43 @@ from ...ocp.problem import Problem
 from .barrier import SpeedBarrier
 from .canonical import CanonicalProblem
 from .minimisers import _select, minimiser_for
+from .relaxation import Relaxation
 
 __all__ = ["Pontryagin"]
 
 
 class Pontryagin(CanonicalProblem):
-    """The canonical system of ``problem`` (a :class:`~.canonical.CanonicalProblem`). It holds
-    the evaluation buffers; the problem holds none."""
+    """The canonical system of ``problem`` (a :class:`~.canonical.CanonicalProblem`) under
+    ``relaxation`` (:class:`~.relaxation.Relaxation`: other weights, limits at other levels, for
+    continuation; by default the problem's own). It holds the evaluation buffers; the problem
+    holds none."""
 
-    def __init__(self, problem: Problem) -> None:
+    def __init__(self, problem: Problem, relaxation: Relaxation | None = None) -> None:
         if not isinstance(problem, Problem):
             raise InputError(f"Pontryagin's principle takes a pinflex problem, got "
                              f"{type(problem).__name__}")
-        running = problem.costs
-        if problem.constraints.speed is not None:
-            running = running.with_term("speed_barrier", 1.0,
-                                        SpeedBarrier(problem.constraints.speed))
+        relaxation = Relaxation.of(problem) if relaxation is None else relaxation
+        running = problem.costs.with_weights(relaxation.weights)
+        if relaxation.speed is not None:
+            running = running.with_term("speed_barrier", 1.0, SpeedBarrier(relaxation.speed))
         if not running.torque_separable:
             names = [item.name for item in running.items if item.term.depends_on_torque
                      and not item.term.torque_quadratic]
             raise InputError(f"cost terms {names} depend on the torque other than as |tau|^2, "
                              "which Pontryagin's closed-form minimiser cannot take; solve the "
                              "problem by direct collocation (pinflex.solve_direct)")
-        self.problem, self.arm, self.running = problem, problem.arm, running
+        self.problem, self.relaxation, self.arm, self.running = (problem, relaxation, problem.arm,
+                                                                  running)
         self.n_state, self.n_control = problem.n_state, problem.n_control
         self.n_parameters, self.duration = problem.n_parameters, problem.duration
         self.time_varying = problem.time_varying
         self.data = problem.create_data()
-        self.minimiser = minimiser_for(problem, running.torque_weight, self.data)
+        self.minimiser = minimiser_for(problem, running.torque_weight, self.data,
+                                       relaxation.torque)
+
+    def relaxed(self, relaxation: Relaxation) -> Pontryagin:
+        """The transcription of the same problem under another relaxation."""
+        return Pontryagin(self.problem, relaxation)
 
     # ------------------------------------------------------------------ the canonical system
     def _points(self, x: np.ndarray, tau: np.ndarray | None, t: np.ndarray | None) -> Evaluation:
