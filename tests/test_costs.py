@@ -13,11 +13,12 @@ import pinflex
 from pinflex import InputError
 from pinflex.io.serialisation import problem_to_dict
 from pinflex.methods.pontryagin import Pontryagin
-from pinflex.methods.pontryagin.barrier import SpeedBarrier
+from pinflex.methods.pontryagin.barrier import JointBarrier, SpeedBarrier
 from pinflex.ocp import (
     CostSum,
     CostTerm,
     Evaluation,
+    JointLimit,
     JointSpeed,
     SpeedLimit,
     TermDerivatives,
@@ -56,11 +57,12 @@ def _terms(arm: pinflex.FlexibleArm) -> dict[str, CostTerm]:
     return {"deflection": TipDeflection(), "torque": TorqueEffort(), "speed": JointSpeed(),
             "tracking": TipTracking(paper_path()),
             "speed_barrier": SpeedBarrier(SpeedLimit(np.full(arm.n_joints, 0.5), 1e-2, 10.0)),
+            "joint_barrier": JointBarrier(JointLimit.between(-0.7, 0.7, arm.n_joints, 1e-2, 10.0)),
             "keep_out": KEEP_OUT.KeepOut((1.3, 0.3), 0.6)}
 
 
 @pytest.mark.parametrize("name", ["deflection", "torque", "speed", "tracking", "speed_barrier",
-                                  "keep_out"])
+                                  "joint_barrier", "keep_out"])
 def test_term_gradients_match_central_differences(paper_arm, rng, name):
     term = _terms(paper_arm)[name]
     points = _points(paper_arm, rng)

@@ -44,7 +44,12 @@ def problem_from_dict(description: dict) -> Problem:
     kind = description.get("kind", "point_to_point")
     if kind not in _READERS:
         raise InputError(f"unknown problem kind {kind!r}: expected one of {sorted(_READERS)}")
-    return _READERS[kind](description)
+    problem = _READERS[kind](description)
+    joints = description.get("joint_limits")
+    if joints is not None:
+        problem = problem.with_joint_limits(joints["lower"], joints["upper"], joints["barrier"],
+                                            joints["penalty"])
+    return problem
 
 
 def _arm_to_dict(arm: FlexibleArm) -> dict:
@@ -59,11 +64,14 @@ def _arm_from_dict(arm_info: dict) -> FlexibleArm:
 
 
 def _limits_to_dict(problem: Problem) -> dict:
-    torque, speed = problem.torque_limit, problem.speed_limit
+    torque, speed, joints = problem.torque_limit, problem.speed_limit, problem.constraints.joints
     return {"torque_limit": None if torque is None else torque.tolist(),
             "torque_smoothing": problem.torque_smoothing,
             "speed_limit": None if speed is None else speed.tolist(),
-            "speed_barrier": problem.speed_barrier, "speed_penalty": problem.speed_penalty}
+            "speed_barrier": problem.speed_barrier, "speed_penalty": problem.speed_penalty,
+            "joint_limits": None if joints is None else {
+                "lower": joints.lower.tolist(), "upper": joints.upper.tolist(),
+                "barrier": joints.barrier, "penalty": joints.penalty}}
 
 
 def _limits_from_dict(description: dict) -> dict:

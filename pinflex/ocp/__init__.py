@@ -4,7 +4,7 @@ A problem says what is solved (:class:`Problem`); the methods of :mod:`pinflex.m
 """
 
 from . import paths
-from .constraints import Constraints, RigidTipOnPath, SpeedLimit, TorqueLimit
+from .constraints import Constraints, JointLimit, RigidTipOnPath, SpeedLimit, TorqueLimit
 from .costs import (
     CostSum,
     CostTerm,
@@ -27,7 +27,7 @@ from .weights import PathWeights, Weights
 
 __all__ = [
     "CircularArc", "Constraints", "CostSum", "CostTerm", "End", "Evaluation", "FunctionPath",
-    "JointEnd", "JointSpeed", "Joints", "PathConstrained", "PathEnd", "PathTracking",
+    "JointEnd", "JointLimit", "JointSpeed", "Joints", "PathConstrained", "PathEnd", "PathTracking",
     "PathWeights", "PointToPoint", "Pose", "Problem", "RigidTipOnPath", "SampledPath",
     "SpeedLimit", "TermDerivatives", "Tip", "TipDeflection", "TipEnd", "TipPath", "TipTracking",
     "TorqueEffort", "TorqueLimit", "WeightedTerm", "Weights", "inverse_kinematics", "paths",

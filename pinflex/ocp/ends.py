@@ -109,9 +109,12 @@ class End(ABC):
 
     @abstractmethod
     def conditions(self, arm: FlexibleArm, data: ArmData, x: np.ndarray, costate: np.ndarray,
-                   multipliers: np.ndarray) -> np.ndarray:
+                   multipliers: np.ndarray, theta_price: np.ndarray | None = None) -> np.ndarray:
         """The end's boundary conditions (2 n_x / 2 + n_multipliers,) at the end's state x and
-        costate (2n,) each, with its transversality multipliers."""
+        costate (2n,) each, with its transversality multipliers. ``theta_price`` (N,): where
+        the joint angles are free, the gradient in theta of an end cost that the caller adds
+        (d phi/d theta at the goal, minus it at the start), which joins lambda_theta's
+        transversality condition."""
 
     @property
     def kind(self) -> str:
@@ -141,7 +144,7 @@ class JointEnd(End):
     def note(self) -> str:
         return self.pose.value
 
-    def conditions(self, arm, data, x, costate, multipliers):
+    def conditions(self, arm, data, x, costate, multipliers, theta_price=None):
         nj = arm.n_joints
         return np.concatenate([x[nj:], x[:nj] - self.theta])
 
@@ -165,11 +168,13 @@ class TipEnd(End):
     def toward(self, arm: FlexibleArm, reference: np.ndarray) -> End:
         return resolve_end(arm, self.target, "goal", reference)
 
-    def conditions(self, arm, data, x, costate, multipliers):
+    def conditions(self, arm, data, x, costate, multipliers, theta_price=None):
         nj = arm.n_joints
         theta = x[:nj]
-        return np.concatenate([x[nj:], arm.rigid_tip(theta, data) - self.position,
-                               costate[:nj] - arm.tip_jacobian(theta, data).T @ multipliers])
+        free = costate[:nj] - arm.tip_jacobian(theta, data).T @ multipliers
+        if theta_price is not None:
+            free = free - theta_price
+        return np.concatenate([x[nj:], arm.rigid_tip(theta, data) - self.position, free])
 
 
 @dataclass(frozen=True, eq=False)
@@ -204,10 +209,11 @@ class PathEnd(End):
         rates[self.free_joints] = True
         return rates
 
-    def conditions(self, arm, data, x, costate, multipliers):
+    def conditions(self, arm, data, x, costate, multipliers, theta_price=None):
         nj, nq = arm.n_joints, arm.nq
+        free = costate[:nj] if theta_price is None else costate[:nj] - theta_price
         return np.concatenate([x[nj:nq], x[nq + nj:], x[nq:nq + nj][self.free_joints],
-                               costate[:nj], arm.tip_jacobian(x[:nj], data) @ costate[nq:nq + nj]])
+                               free, arm.tip_jacobian(x[:nj], data) @ costate[nq:nq + nj]])
 
 
 def resolve_end(arm: FlexibleArm, target: Tip | Joints, name: str, reference: np.ndarray) -> End:

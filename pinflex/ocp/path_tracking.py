@@ -50,13 +50,14 @@ class PathTracking(Problem):
                  torque_limit: float | np.ndarray | None = None,
                  torque_smoothing: float = 0.0,
                  speed_limit: float | np.ndarray | None = None,
-                 speed_barrier: float = 1e-3, speed_penalty: float = 1e3) -> None:
+                 speed_barrier: float = 1e-3, speed_penalty: float = 1e3,
+                 joint_limits: tuple[object, object] | None = None) -> None:
         check_path(arm, path)
         weights = _weights(weights, PathWeights)
         super().__init__(arm, *resolve_ends(arm, Tip(*path.start), Tip(*path.end), goal_angles),
                          path.duration, path_cost(weights, path),
                          limit_constraints(arm, torque_limit, torque_smoothing, speed_limit,
-                                           speed_barrier, speed_penalty))
+                                           speed_barrier, speed_penalty, joint_limits))
 
     @property
     def path(self) -> TipPath:

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.arm import FlexibleArm
-from .constraints import Constraints, SpeedLimit, TorqueLimit, limit_vector
+from .constraints import Constraints, JointLimit, SpeedLimit, TorqueLimit, limit_vector
 from .costs import CostSum, JointSpeed, TipDeflection, TorqueEffort, WeightedTerm
 from .ends import End, Joints, Tip, resolve_end
 from .problem import Problem
@@ -42,6 +42,9 @@ class PointToPoint(Problem):
         |dtheta_i| < limit (:class:`~pinflex.ocp.constraints.SpeedLimit`); ``speed_barrier``
         mu and ``speed_penalty`` the weights of Pontryagin's barrier and of its penalty beyond
         the limit, which :func:`pinflex.solve` walks down.
+    joint_limits : (lower, upper), optional
+        lower_i <= theta_i <= upper_i (rad, numbers or (N,) each;
+        :class:`~pinflex.ocp.constraints.JointLimit`), kept like the speed limit.
     """
 
     weights_type = Weights
@@ -53,7 +56,8 @@ class PointToPoint(Problem):
                  torque_limit: float | np.ndarray | None = None,
                  torque_smoothing: float = 0.0,
                  speed_limit: float | np.ndarray | None = None,
-                 speed_barrier: float = 1e-3, speed_penalty: float = 1e3) -> None:
+                 speed_barrier: float = 1e-3, speed_penalty: float = 1e3,
+                 joint_limits: tuple[object, object] | None = None) -> None:
         _check_arm(arm)
         weights = _weights(weights, Weights)
         costs = CostSum((WeightedTerm("deflection", float(weights.w_phi), TipDeflection()),
@@ -61,7 +65,7 @@ class PointToPoint(Problem):
                          WeightedTerm("speed", float(weights.w_v), JointSpeed())))
         super().__init__(arm, *resolve_ends(arm, start, goal, goal_angles), duration, costs,
                          limit_constraints(arm, torque_limit, torque_smoothing, speed_limit,
-                                           speed_barrier, speed_penalty))
+                                           speed_barrier, speed_penalty, joint_limits))
 
     def describe(self) -> str:
         w = self.weights
@@ -95,12 +99,18 @@ def _weights(weights: object, kind: type) -> object:
 
 def limit_constraints(arm: FlexibleArm, torque_limit: float | np.ndarray | None,
                       torque_smoothing: float, speed_limit: float | np.ndarray | None,
-                      speed_barrier: float, speed_penalty: float) -> Constraints:
-    """The torque and speed limits of a problem's arguments (checked even where absent)."""
+                      speed_barrier: float, speed_penalty: float,
+                      joint_limits: tuple[object, object] | None = None) -> Constraints:
+    """The torque, speed and joint limits of a problem's arguments (their treatment checked
+    even where absent)."""
     torque = TorqueLimit(np.ones(arm.n_joints), torque_smoothing)
     speed = SpeedLimit(np.ones(arm.n_joints), speed_barrier, speed_penalty)
+    if joint_limits is not None and not (isinstance(joint_limits, tuple | list)
+                                         and len(joint_limits) == 2):
+        raise InputError(f"joint_limits must be (lower, upper), got {joint_limits!r}")
     return Constraints(
         torque=None if torque_limit is None else TorqueLimit(
             limit_vector(torque_limit, arm.n_joints, "torque_limit"), torque.smoothing),
         speed=None if speed_limit is None else SpeedLimit(
-            limit_vector(speed_limit, arm.n_joints, "speed_limit"), speed.barrier, speed.penalty))
+            limit_vector(speed_limit, arm.n_joints, "speed_limit"), speed.barrier, speed.penalty),
+        joints=None if joint_limits is None else JointLimit.between(*joint_limits, arm.n_joints))

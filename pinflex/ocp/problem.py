@@ -20,6 +20,7 @@ so a problem pickles and travels to worker processes as it is. The methods
 from __future__ import annotations
 
 import copy
+import dataclasses
 import warnings
 from collections.abc import Callable, Mapping
 
@@ -27,7 +28,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.arm import ArmData, FlexibleArm
-from .constraints import Constraints, SpeedLimit, TorqueLimit, limit_vector
+from .constraints import Constraints, JointLimit, SpeedLimit, TorqueLimit, limit_vector
 from .costs import CostSum, CostTerm
 from .ends import End
 from .paths import TipPath
@@ -65,6 +66,8 @@ class Problem:
         if constraints.path is not None and (constraints.torque or constraints.speed):
             raise InputError("torque and speed limits are not available with the rigid tip held "
                              "on a path; track the path in the cost instead (PathTracking)")
+        if constraints.joints is not None:
+            _check_joint_limits(constraints.joints, start, goal)
         if costs.torque_weight <= 0.0:
             raise InputError("the running cost needs a torque term of positive weight: it keeps "
                              "the Hamiltonian strictly convex in the control")
@@ -128,6 +131,12 @@ class Problem:
     @property
     def speed_limit(self) -> np.ndarray | None:
         return None if self.constraints.speed is None else self.constraints.speed.limit
+
+    @property
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(lower, upper) (N,) rad each, or None."""
+        joints = self.constraints.joints
+        return None if joints is None else (joints.lower, joints.upper)
 
     @property
     def speed_barrier(self) -> float:
@@ -204,8 +213,24 @@ class Problem:
             limit_vector(limit, self.arm.n_joints, "speed_limit"), barrier, penalty)
         return self._replaced(constraints=_with(self.constraints, speed=speed))
 
+    def with_joint_limits(self, lower: float | np.ndarray | None,
+                          upper: float | np.ndarray | None = None, barrier: float = 1e-3,
+                          penalty: float = 1e3) -> Problem:
+        """The same problem with lower <= theta <= upper (rad; None: no joint limits)."""
+        joints = None if lower is None else JointLimit.between(lower, upper, self.arm.n_joints,
+                                                               barrier, penalty)
+        return self._replaced(constraints=_with(self.constraints, joints=joints))
+
     def without_limits(self) -> Problem:
-        return self._replaced(constraints=_with(self.constraints, torque=None, speed=None))
+        """The same problem without its torque, speed and joint limits."""
+        return self._replaced(constraints=_with(self.constraints, torque=None, speed=None,
+                                                joints=None))
+
+    @property
+    def limited(self) -> bool:
+        """The problem has torque, speed or joint limits."""
+        c = self.constraints
+        return c.torque is not None or c.speed is not None or c.joints is not None
 
     # ------------------------------------------------------------------ description
     def describe(self) -> str:
@@ -219,6 +244,9 @@ class Problem:
         text = "" if self.torque_limit is None else f", |tau| <= {self.torque_limit.tolist()} N m"
         if self.speed_limit is not None:
             text += f", |dtheta| < {self.speed_limit.tolist()} rad/s"
+        if self.joint_limits is not None:
+            lower, upper = self.joint_limits
+            text += f", {lower.tolist()} <= theta <= {upper.tolist()} rad"
         return text
 
     def __repr__(self) -> str:
@@ -254,6 +282,14 @@ def _moved(name: str, where: str) -> None:
 
 
 def _with(constraints: Constraints, **changes: object) -> Constraints:
-    values = {"torque": constraints.torque, "speed": constraints.speed, "path": constraints.path}
-    values.update(changes)
-    return Constraints(**values)
+    return dataclasses.replace(constraints, **changes)
+
+
+def _check_joint_limits(joints: JointLimit, start: End, goal: End) -> None:
+    """An end that fixes its joint angles must fix them within the limits."""
+    for name, end in (("start", start), ("goal", goal)):
+        theta = end.fixed_theta
+        if theta is not None and np.any((theta < joints.lower) | (theta > joints.upper)):
+            raise InputError(f"the {name}'s joint angles {np.round(theta, 4).tolist()} rad lie "
+                             f"outside the joint limits [{joints.lower.tolist()}, "
+                             f"{joints.upper.tolist()}]")

@@ -88,10 +88,17 @@ class Solution(TrajectoryMeasures):
 
     def limit_violations(self) -> dict[str, np.ndarray]:
         """By how much each joint exceeds the arm's limits (0 where within): 'torque' N m and
-        'speed' rad/s, each (N,). The limits are the URDF's (the paper's 0.06 N m, 0.5 rad/s)."""
+        'speed' rad/s, each (N,), against the URDF's (the paper's 0.06 N m, 0.5 rad/s), and
+        'joints' rad against the problem's joint limits (zeros without them)."""
         arm = self.problem.arm
-        return {"torque": np.maximum(self.max_torque - arm.effort_limit, 0.0),
-                "speed": np.maximum(self.max_speed - arm.velocity_limit, 0.0)}
+        violations = {"torque": np.maximum(self.max_torque - arm.effort_limit, 0.0),
+                      "speed": np.maximum(self.max_speed - arm.velocity_limit, 0.0),
+                      "joints": np.zeros(arm.n_joints)}
+        if self.problem.joint_limits is not None:
+            lower, upper = self.problem.joint_limits
+            violations["joints"] = np.maximum(np.max(self.theta - upper, axis=0),
+                                              np.max(lower - self.theta, axis=0)).clip(0.0)
+        return violations
 
     @property
     def hamiltonian_variation(self) -> float:
@@ -121,6 +128,7 @@ class Solution(TrajectoryMeasures):
             "max_torque_Nm": self.max_torque.tolist(),
             "torque_violation_Nm": violations["torque"].tolist(),
             "speed_violation_rad_s": violations["speed"].tolist(),
+            "joint_violation_rad": violations["joints"].tolist(),
             "path_length_m": self.path_length,
             "elastic_path_length_m": self.elastic_path_length,
             "hamiltonian_variation": self.hamiltonian_variation,

@@ -94,9 +94,10 @@ def limit_continuation(canonical: Pontryagin, target: Relaxation, start: BVPResu
     ``target``, in two walks of relaxations of the same problem, each step warm-started and
     retried half-way on failure:
 
-    1. the limits themselves, from just beyond the unconstrained peaks (torque, speed) down to
-       their targets, geometrically, with a smoothed torque saturation 0.1 of the limit wide
-       and the speed barrier at its first weight, 1 % of the mean cost rate per joint;
+    1. the limits themselves, from just beyond the unconstrained peaks (torque, speed, the joint
+       angles' distance from the middle of their limits) down to their targets, geometrically,
+       with a smoothed torque saturation 0.1 of the limit wide and the speed and joint barriers
+       at their first weight, 1 % of the mean cost rate per joint;
     2. the sharpening: the saturation's width down to 0 (the true saturation), the barrier's
        weight down to 0.3 % of its first value (the penalty beyond the speed limit stays at
        1e6 times the barrier's first weight).
@@ -108,15 +109,20 @@ def limit_continuation(canonical: Pontryagin, target: Relaxation, start: BVPResu
     ``at_limits``: ``start`` (a guess from a direct solution, say) already holds the limits;
     only the sharpening walks, from the barrier weight ``barrier``."""
     torque_target, speed_target = target.torque_limit, target.speed_limit
+    joint_target = target.joint_range
     problem = canonical.problem
     if at_limits:
-        torque_start, speed_start, mu0 = torque_target, speed_target, barrier
+        torque_start, speed_start, joint_start, mu0 = (torque_target, speed_target, joint_target,
+                                                       barrier)
     else:
         torque_peak, speed_peak = peaks(canonical, start)
         torque_start = None if torque_target is None else np.maximum(torque_target,
                                                                      1.1 * torque_peak)
         speed_start = None if speed_target is None else np.maximum(speed_target,
                                                                    1.1 * speed_peak)
+        joint_start = None if joint_target is None else np.maximum(
+            joint_target, 1.1 * np.max(np.abs(start.y[:problem.arm.n_joints].T
+                                              - target.joints.centre), axis=0))
         mu0 = 0.01 * abs(cost(canonical, start)) / problem.duration / problem.arm.n_joints
 
     def walk(a: np.ndarray | None, b: np.ndarray | None, s: float) -> np.ndarray | None:
@@ -126,7 +132,8 @@ def limit_continuation(canonical: Pontryagin, target: Relaxation, start: BVPResu
         torque, speed = walk(torque_start, torque_target, s), walk(speed_start, speed_target, s)
         smoothing = 0.0 if torque is None else _level(WIDTHS, k) * float(np.max(torque))
         return canonical.relaxed(target.with_limits(torque, smoothing, speed,
-                                                    mu0 * _level(BARRIERS, k), 1e6 * mu0))
+                                                    mu0 * _level(BARRIERS, k), 1e6 * mu0,
+                                                    walk(joint_start, joint_target, s)))
 
     path = [(0.0, 0.0), (1.0, 0.0)] + [(1.0, float(k)) for k in range(1, len(WIDTHS))]
     if at_limits:
@@ -165,8 +172,9 @@ def _level(values: tuple[float, ...], k: float) -> float:
 
 def _step_record(position: tuple[float, float], relaxation: Relaxation, converged: bool) -> dict:
     """A limit-continuation step: where on the two walks, the limits and their treatment."""
-    torque, speed = relaxation.torque, relaxation.speed
+    torque, speed, joints = relaxation.torque, relaxation.speed, relaxation.joints
     return {"walk": position[0], "sharpening": position[1],
+            "joint_range": None if joints is None else joints.half_range.tolist(),
             "torque_limit": None if torque is None else torque.limit.tolist(),
             "torque_smoothing": 0.0 if torque is None else torque.smoothing,
             "speed_limit": None if speed is None else speed.limit.tolist(),

@@ -26,7 +26,7 @@ def direct_rescue(problem: Problem, tol: float, max_nodes: int, say: Progress
     info = {"direct": direct.summary()}
     if not direct.converged:
         return None, info
-    if problem.torque_limit is None and problem.speed_limit is None:
+    if not problem.limited:
         canonical = Pontryagin(problem)
         result = warm_start(canonical, direct, tol, max_nodes)
         info["result"] = result.describe()

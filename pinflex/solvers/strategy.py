@@ -10,7 +10,7 @@ The strategy, all automatic, as stages:
    branch. ``guess=`` (a neighbouring problem's solution) replaces the seeds by a warm start.
 2. **Coarse solve** at ``coarse_tol``, with a weight continuation (:mod:`.continuation`) when a
    Pontryagin seed fails.
-3. **Limits.** With a torque or speed limit, steps 1-2 solve the problem without them, and the
+3. **Limits.** With torque, speed or joint limits, steps 1-2 solve the problem without them, and the
    limit continuation walks them down and sharpens them (:func:`.continuation.limit_continuation`).
 4. **Direct fallback** (:mod:`.fallback`): when the seeds or the continuation fail, direct
    collocation with the limits as bounds, and Pontryagin's solve from it.
@@ -69,7 +69,7 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
     run = Settings(tol, coarse_tol, max_nodes, coarse_max_nodes,
                    default_workers() if workers is None else workers,
                    progress or (lambda message: None), time.perf_counter())
-    limited = problem.torque_limit is not None or problem.speed_limit is not None
+    limited = problem.limited
     trials: list[dict] = []
     best = None
     if isinstance(guess, DirectSolution) and limited:
@@ -201,8 +201,10 @@ def _limits(problem: Problem, candidate: Pontryagin, coarse: BVPResult, run: Set
                 "the continuation to the limits did not converge", coarse)
     short = candidate.relaxation.limits_short_of(problem)
     if short:
-        diagnostics["limits_reached"] = {"torque_limit": candidate.relaxation.torque_limit,
-                                         "speed_limit": candidate.relaxation.speed_limit}
+        reached = candidate.relaxation
+        diagnostics["limits_reached"] = {"torque_limit": reached.torque_limit,
+                                         "speed_limit": reached.speed_limit,
+                                         "joint_range": reached.joint_range}
         # the walk stopped before the limits asked for: a solution of a looser problem must
         # not pass for one of this one
         return (candidate, coarse, Failure.LIMITS_SHORT,

@@ -8,8 +8,8 @@ Omega(x, R2(x, u), t) over the same points, its gradient the terms' own (the tor
 chain rule through R2).
 
 The NLP is built by iterating the problem's parts: the ends fix variables (their joint angles
-and rates, the undeformed beam) and add rows where they fix the rigid tip; a speed limit
-bounds the joint rates; the row groups of :mod:`.rows` come from the defects, the ends' tip
+and rates, the undeformed beam) and add rows where they fix the rigid tip; speed and joint
+limits bound the joint rates and angles; the row groups of :mod:`.rows` come from the defects, the ends' tip
 positions, the path constraint, the torque limit and an optional bound on the tracking error.
 Every Jacobian is built from :meth:`pinflex.FlexibleArm.acceleration_control_derivatives_batch`,
 sparse with a structure fixed at set-up; the Lagrangian's Hessian is block diagonal (every row
@@ -126,7 +126,8 @@ class HermiteSimpson:
         return np.hstack([x, u]).ravel()
 
     def _bounds(self) -> None:
-        """The variables' bounds (the ends' fixed values, the speed limit) and the rows'."""
+        """The variables' bounds (the ends' fixed values, the speed and joint limits) and the
+        rows'."""
         problem, arm = self.problem, self.arm
         nj, nq, nx = arm.n_joints, arm.nq, self.nx
         lower = np.full((self.n_points, self.width), -np.inf)
@@ -134,6 +135,9 @@ class HermiteSimpson:
         if problem.constraints.speed is not None:
             lower[:, nq:nq + nj] = -problem.constraints.speed.limit
             upper[:, nq:nq + nj] = problem.constraints.speed.limit
+        if problem.constraints.joints is not None:
+            lower[:, :nj] = problem.constraints.joints.lower
+            upper[:, :nj] = problem.constraints.joints.upper
         for row, end in ((0, problem.start), (-1, problem.goal)):
             lower[row, nj:nq] = upper[row, nj:nq] = 0.0              # undeformed
             lower[row, nq + nj:nx] = upper[row, nq + nj:nx] = 0.0    # at rest

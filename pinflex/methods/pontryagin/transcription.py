@@ -10,8 +10,9 @@ H = Omega + lambda^T f over tau is the one its constraints call for
            + K^T \mu\big),
 
 p the torque's price in H (g, or g + B_u^-1 zeta^T mu on a path), K = dc/dx the path
-constraint's and mu its multiplier (docs/model.md, section 7). A speed limit enters as the
-barrier term :class:`~.barrier.SpeedBarrier` of the running cost. The boundary conditions are
+constraint's and mu its multiplier (docs/model.md, section 7). Speed and joint limits enter as
+the barrier terms :class:`~.barrier.SpeedBarrier` and :class:`~.barrier.JointBarrier` of the
+running cost. The boundary conditions are
 the ends' own (:meth:`pinflex.ocp.ends.End.conditions`). The costate columns of the Jacobian are
 exact: for fixed x the right-hand side depends on lambda only through the minimiser, and R1_x,
 R2_x and K are affine in u, so N + 1 derivative passes (at u* and u* + e_j) give every column.
@@ -24,12 +25,16 @@ import numpy as np
 from ...errors import InputError
 from ...ocp.evaluation import Evaluation
 from ...ocp.problem import Problem
-from .barrier import SpeedBarrier
+from .barrier import JointBarrier, SpeedBarrier
 from .canonical import CanonicalProblem
 from .minimisers import _select, minimiser_for
 from .relaxation import Relaxation
 
-__all__ = ["Pontryagin"]
+__all__ = ["END_PENALTY", "Pontryagin"]
+
+#: The joint barrier at a free end: its penalty beyond the limits, relative to the running
+#: barrier's (which acts over an interval, the end's at an instant).
+END_PENALTY = 1e3
 
 
 class Pontryagin(CanonicalProblem):
@@ -46,6 +51,14 @@ class Pontryagin(CanonicalProblem):
         running = problem.costs.with_weights(relaxation.weights)
         if relaxation.speed is not None:
             running = running.with_term("speed_barrier", 1.0, SpeedBarrier(relaxation.speed))
+        joints = relaxation.joints
+        self.end_barrier = None
+        if joints is not None:
+            running = running.with_term("joint_barrier", 1.0, JointBarrier(joints))
+            # a point, where the running barrier holds an interval: its penalty beyond the
+            # limits END_PENALTY times the running one's
+            self.end_barrier = JointBarrier(joints.around(joints.half_range, joints.barrier,
+                                                          END_PENALTY * joints.penalty))
         if not running.torque_separable:
             names = [item.name for item in running.items if item.term.depends_on_torque
                      and not item.term.torque_quadratic]
@@ -122,11 +135,22 @@ class Pontryagin(CanonicalProblem):
         return jacobian
 
     def boundary_residual(self, x0, costate0, x1, costate1, parameters):
-        problem = self.problem
+        """The ends' conditions; with joint limits, a barrier on each end's joint angles of the
+        running barrier's weight (per second) joins the ends' free angles' transversality
+        (lambda_theta(T) gains its gradient, lambda_theta(0) loses it), since a running cost
+        alone does not keep a free end's angles inside."""
+        problem, barrier = self.problem, self.end_barrier
         split = problem.start.n_multipliers
+        start_price = goal_price = None
+        if barrier is not None:
+            nj = self.arm.n_joints
+            start_price = -barrier.per_joint(x0[None, :nj])[1][0]
+            goal_price = barrier.per_joint(x1[None, :nj])[1][0]
         return np.concatenate([
-            problem.start.conditions(self.arm, self.data, x0, costate0, parameters[:split]),
-            problem.goal.conditions(self.arm, self.data, x1, costate1, parameters[split:])])
+            problem.start.conditions(self.arm, self.data, x0, costate0, parameters[:split],
+                                     start_price),
+            problem.goal.conditions(self.arm, self.data, x1, costate1, parameters[split:],
+                                    goal_price)])
 
     # ------------------------------------------------------------------ along a trajectory
     def cost_terms(self, x: np.ndarray, tau: np.ndarray,

@@ -1,20 +1,22 @@
-"""Constraints on a motion: torque and speed limits, the rigid tip held on a path."""
+"""Constraints on a motion: torque, speed and joint-angle limits, the rigid tip held on a path."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .limits import SpeedLimit, TorqueLimit, limit_vector
+from .limits import JointLimit, SpeedLimit, TorqueLimit, limit_vector
 from .rigid_tip_on_path import RigidTipOnPath
 
-__all__ = ["Constraints", "RigidTipOnPath", "SpeedLimit", "TorqueLimit", "limit_vector"]
+__all__ = ["Constraints", "JointLimit", "RigidTipOnPath", "SpeedLimit", "TorqueLimit",
+           "limit_vector"]
 
 
 @dataclass(frozen=True)
 class Constraints:
-    """A problem's constraints, each None where absent: ``torque`` and ``speed`` limits, and
-    ``path``, the rigid tip held on a path."""
+    """A problem's constraints, each None where absent: ``torque``, ``speed`` and ``joints``
+    (angle) limits, and ``path``, the rigid tip held on a path."""
 
     torque: TorqueLimit | None = None
     speed: SpeedLimit | None = None
     path: RigidTipOnPath | None = None
+    joints: JointLimit | None = None

@@ -1,9 +1,10 @@
-"""Box limits on the joint torques and speeds, |tau_i| <= tau_max,i and |dtheta_i| <= v_max,i.
+"""Box limits on the joints: torques |tau_i| <= tau_max,i, speeds |dtheta_i| <= v_max,i and
+angles lower_i <= theta_i <= upper_i.
 
 What each method does with them is its own: direct collocation makes them bounds; Pontryagin's
 principle saturates the minimiser of H at the torque limit (smoothly while ``smoothing`` > 0)
-and keeps the speeds inside by a logarithmic barrier of weight ``barrier`` with a penalty
-``penalty`` beyond (docs/model.md, section 7); those two are the Pontryagin treatment's
+and keeps the speeds and angles inside by logarithmic barriers of weight ``barrier`` with a
+penalty ``penalty`` beyond (docs/model.md, section 7); those two are the Pontryagin treatment's
 parameters, which :func:`pinflex.solve` walks to their limits.
 """
 
@@ -15,7 +16,7 @@ import numpy as np
 
 from ...errors import InputError
 
-__all__ = ["SpeedLimit", "TorqueLimit", "limit_vector"]
+__all__ = ["JointLimit", "SpeedLimit", "TorqueLimit", "limit_vector"]
 
 
 def limit_vector(value: float | np.ndarray, n_joints: int, name: str) -> np.ndarray:
@@ -60,3 +61,46 @@ class SpeedLimit:
     def __post_init__(self) -> None:
         _non_negative(self.barrier, "speed_barrier", 1e-300)
         _non_negative(self.penalty, "speed_penalty")
+
+
+@dataclass(frozen=True, eq=False)
+class JointLimit:
+    """lower_i <= theta_i <= upper_i, (N,) rad each, lower < upper; ``barrier`` and ``penalty``
+    as for :class:`SpeedLimit`."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    barrier: float = 1e-3
+    penalty: float = 1e3
+
+    def __post_init__(self) -> None:
+        _non_negative(self.barrier, "joint_barrier", 1e-300)
+        _non_negative(self.penalty, "joint_penalty")
+
+    @classmethod
+    def between(cls, lower: object, upper: object, n_joints: int, barrier: float = 1e-3,
+                penalty: float = 1e3) -> JointLimit:
+        """The limits from numbers or vectors, checked: finite, lower < upper."""
+        try:
+            low = np.broadcast_to(np.asarray(lower, dtype=float), (n_joints,)).copy()
+            high = np.broadcast_to(np.asarray(upper, dtype=float), (n_joints,)).copy()
+        except (TypeError, ValueError):
+            raise InputError(f"joint limits must be numbers or {n_joints} of them, got "
+                             f"{lower!r} and {upper!r}") from None
+        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(low < high)):
+            raise InputError(f"joint limits must be finite with lower < upper, got lower "
+                             f"{low.tolist()} and upper {high.tolist()}")
+        return cls(low, high, barrier, penalty)
+
+    @property
+    def centre(self) -> np.ndarray:
+        return 0.5 * (self.lower + self.upper)
+
+    @property
+    def half_range(self) -> np.ndarray:
+        return 0.5 * (self.upper - self.lower)
+
+    def around(self, half_range: np.ndarray, barrier: float, penalty: float) -> JointLimit:
+        """Limits of ``half_range`` (N,) about the same centre, with that treatment."""
+        centre = self.centre
+        return JointLimit(centre - half_range, centre + half_range, barrier, penalty)
