@@ -12,6 +12,7 @@ import pinflex
 from pinflex import InputError, PointToPoint, Tip, Weights
 from pinflex.methods.direct import HermiteSimpson
 from pinflex.methods.pontryagin import Pontryagin
+from pinflex.solvers.outcome import Failure
 
 GOAL = Tip(1.27, 0.1)
 
@@ -131,7 +132,8 @@ def test_a_direct_solve_that_runs_out_of_iterations_says_so(one_mode_arm):
     with pytest.warns(pinflex.ConvergenceWarning, match="Maximum_Iterations_Exceeded"):
         solution = pinflex.solve_direct(problem, 40, max_iterations=2)
     assert not solution.converged
-    assert "NOT converged" in solution.summary()
+    assert solution.diagnostics["status"] == "Maximum_Iterations_Exceeded"
+    assert solution.diagnostics["iterations"] == 2
 
 
 # ------------------------------------------------------------------ slow: against Pontryagin
@@ -168,7 +170,7 @@ def test_the_direct_fallback_rescues_what_the_default_guesses_lose():
     solution = pinflex.solve(problem, tol=1e-4, branches=False)
     assert solution.converged, solution.diagnostics
     fallback = solution.diagnostics["direct_fallback"]
-    assert "stopped short of the limits" in fallback["reason"] or "did not" in fallback["reason"]
+    assert fallback["kind"] in (Failure.LIMITS_SHORT, Failure.LIMITS_DIVERGED)
     direct = pinflex.solve_direct(problem, 100)
     assert solution.cost == pytest.approx(direct.cost, rel=1e-3)
     assert np.all(solution.max_torque <= 0.03 + 1e-6)

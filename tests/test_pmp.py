@@ -114,8 +114,8 @@ def test_failure_is_reported_with_diagnostics():
     problem = ScalarLQ(duration=6.0)
     t = np.linspace(0.0, 6.0, 3)
     result = solve_canonical(problem, t, np.zeros((2, t.size)), tol=1e-12, max_nodes=5)
-    assert not result.success
-    assert "FAILED" in result.describe() and "nodes" in result.describe()
+    assert not result.success and result.status == 1          # solve_bvp: too many nodes
+    assert result.n_nodes >= 3 and result.max_residual > 1e-12
 
 
 def test_evaluations_shared_among_processes_equal_the_serial_ones(paper_arm):

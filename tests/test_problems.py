@@ -74,3 +74,27 @@ def test_branch_candidates_cover_the_elbow_patterns(problem):
                                        GOAL.position, atol=1e-10)
 
 
+
+
+def test_a_problem_composed_by_hand_is_the_point_to_point_one(one_mode_arm, rng):
+    """The kinds only compose parts: the same parts, put together by hand, give the same
+    canonical system."""
+    from pinflex.ocp import CostSum, JointSpeed, TipDeflection, TorqueEffort, WeightedTerm
+    from pinflex.ocp.ends import resolve_end
+
+    kind = PointToPoint(one_mode_arm, Tip(1.4, 0.0), GOAL, 3.0, Weights(50.0, 1.0, 50.0))
+    start = resolve_end(one_mode_arm, Tip(1.4, 0.0), "start", np.zeros(3))
+    goal = resolve_end(one_mode_arm, GOAL, "goal", start.theta)
+    costs = CostSum((WeightedTerm("deflection", 50.0, TipDeflection()),
+                     WeightedTerm("torque", 1.0, TorqueEffort()),
+                     WeightedTerm("speed", 50.0, JointSpeed())))
+    composed = pinflex.Problem(one_mode_arm, start, goal, 3.0, costs)
+    assert composed.weights == {"deflection": 50.0, "torque": 1.0, "speed": 50.0}
+    x, costate = rng.normal(0.0, 0.1, (5, 8)), rng.normal(0.0, 0.05, (5, 8))
+    ours, theirs = Pontryagin(kind), Pontryagin(composed)
+    for a, b in zip(ours.canonical(x, costate), theirs.canonical(x, costate)):
+        np.testing.assert_array_equal(a, b)
+    ends = (np.zeros(8), np.zeros(8), x[0], costate[0], np.array([0.1, 0.2]))
+    np.testing.assert_array_equal(ours.boundary_residual(*ends), theirs.boundary_residual(*ends))
+    with pytest.raises(InputError, match="torque term of positive weight"):
+        pinflex.Problem(one_mode_arm, start, goal, 3.0, costs.with_weights({"torque": 0.0}))

@@ -32,7 +32,7 @@ import pinocchio as pin
 from ..errors import ConvergenceWarning, InputError, PinflexError
 from ..model.arm import FlexibleArm, bundled_model
 from ..model.description import ArmParameters, write_urdf
-from ..paper.cases import FORMULATIONS
+from ..paper.cases import CASES, FORMULATIONS
 from ..results.solution import load_solution
 from ..solvers import solve
 from ..solvers.direct import solve_direct
@@ -80,7 +80,8 @@ elastic): the tip follows [path] rest to rest, from its start to its end
 """
 DEFAULT_MAGNIFICATION = 10.0
 DEFAULT_OUT = "pinflex-results"
-PAPER_CASES = (1, 2, 3, 4, 5, 6, 7, 8)
+#: The paper's cases (pinflex.paper.cases).
+PAPER_CASES = CASES
 
 
 def _describe(arm: FlexibleArm) -> str:

@@ -1,14 +1,14 @@
 r"""The optimal-control problem of a flexible arm: what is solved, not how.
 
-A :class:`Problem` is composed of parts, all immutable:
+A :class:`Problem` is composed of parts (immutable: every ``with_*`` variation is a copy):
 
 - the ``arm`` (:class:`~pinflex.model.arm.FlexibleArm`), whose state x = [theta, phi, dtheta,
   dphi] (2n) moves by x' = f(x, u) with u = ddtheta, ddphi = R1(x, u), tau = R2(x, u);
 - the two ends ``start`` and ``goal`` (:mod:`pinflex.ocp.ends`), at rest, and the ``duration`` T;
 - the running cost, a named, weighted sum of terms ``costs`` (:mod:`pinflex.ocp.costs`),
   J = int_0^T sum_i w_i l_i(x, tau, t) dt;
-- the ``constraints`` (:mod:`pinflex.ocp.constraints`): torque and speed limits, the rigid tip
-  held on a path.
+- the ``constraints`` (:mod:`pinflex.ocp.constraints`): torque, speed and joint limits, the
+  rigid tip held on a path.
 
 Point to point, path tracking and the paper's constrained path problem
 (:class:`~pinflex.ocp.point_to_point.PointToPoint`, ...) are problems that differ only in these

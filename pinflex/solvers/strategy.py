@@ -94,7 +94,7 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
     if reason and fallback:
         run.say(f"{reason}: falling back on direct collocation")
         rescued, info = direct_rescue(problem, run.coarse_tol, run.coarse_max_nodes, run.say)
-        diagnostics["direct_fallback"] = {"reason": reason, **info}
+        diagnostics["direct_fallback"] = {"reason": reason, "kind": kind, **info}
         if rescued is not None:
             (candidate, coarse), reason = rescued, ""
     if reason:

@@ -20,8 +20,8 @@ How the figures read:
   single Axes as ``ax`` draws all joints into it instead, joint i with line style i (solid,
   dashed, dash-dot, dotted), for a compact panel.
 - **limits** are grey dashed horizontal lines: the arm's URDF limits (``arm.velocity_limit``,
-  ``arm.effort_limit``; skipped where infinite) at +-limit, the tracking-error bound (16 mm by
-  default) at +limit.
+  ``arm.effort_limit``; skipped where infinite) at +-limit, a tracking-error bound where one is
+  given at +limit.
 - **tip path**: the elastic tip solid, the rigid tip sigma(theta) dashed, the desired path (when
   the motion's problem has ``desired_tip(t) -> (m, 2)``) black dotted; start o, goal (the end
   of the motion) *. Axes x, y of the base frame, equal aspect.
@@ -352,8 +352,9 @@ def _tip_deflection(motions: list[_Motion], ax: Axes | None, legend: bool = True
 def tracking_error(motions: Motions, labels: Sequence[str] | None = None, ax: Axes | None = None,
                    limit: float | None = None) -> Figure:
     """Tracking error |p_elastic(t) - p_d(t)| in mm against t in s, for motions whose problem has
-    a desired path ``desired_tip(t) -> (m, 2)`` (m); ``limit`` (m, default the paper's 16 mm)
-    is drawn as a line, None for none. A motion without a desired path raises InputError."""
+    a desired path ``desired_tip(t) -> (m, 2)`` (m); a bound ``limit`` (m; the reproduction
+    passes the paper's 16 mm) is drawn as a line, None (the default) for none. A motion without
+    a desired path raises InputError."""
     if limit is not None:
         try:
             value = float(limit)
