@@ -37,7 +37,7 @@ and end the path's own::
     # regularisation = 1e-12         # optional, constrained only: epsilon, relative
 
     [path]                           # exactly one of:
-    paper = true                     # the paper's arc (pinflex.paths.paper_path), with
+    paper = true                     # the paper's arc (pinflex.paper.cases.paper_path), with
     start_angle = 0.05               #   optional start_angle, rad along it: by default 0.05
                                      #   (PAPER_START_NUDGE) when constrained, 0 when elastic
     # centre = [1.3, 0.0]            # an arc: centre (m), radius (m), start_angle and

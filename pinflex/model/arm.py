@@ -9,7 +9,7 @@ are assembled from two parts:
 
 - the rigid arm of the URDF (links, hubs, payload at the undeformed tip) through Pinocchio:
   CRBA, RNEA, frame velocities and accelerations, and their analytic derivatives;
-- the deformation of link N (:mod:`pinflex.beam`), which needs only frame N's velocity and
+- the deformation of link N (:mod:`pinflex.model.beam`), which needs only frame N's velocity and
   acceleration. It enters the joint rows as an external wrench on joint N, handed to Pinocchio's
   RNEA, and supplies the modal rows itself.
 

@@ -13,7 +13,7 @@ beam data. URDF parsers ignore unknown elements, so the file stays valid for eve
       <gravity xyz="0 0 -9.81"/>           <!-- optional, base frame, m/s^2; this is the default -->
     </pinflex>
 
-Conventions the URDF must follow (checked on loading, see :mod:`pinflex.arm`):
+Conventions the URDF must follow (checked on loading, see :mod:`pinflex.model.arm`):
 
 - the flexible link is the child of the last revolute joint; its frame has x along the beam;
 - its own ``<inertial>`` is the undeformed beam alone (mass rho*A*L at (L/2, 0, z)); hubs and the
