@@ -38,7 +38,6 @@ from .ocp import (
     Tip,
     TipPath,
     Weights,
-    paths,
 )
 from .paper.cases import paper_case
 from .results.direct_solution import DirectSolution
@@ -85,7 +84,6 @@ __all__ = [
     "load_paper_arm",
     "load_solution",
     "paper_case",
-    "paths",
     "read_problem",
     "reproduce",
     "simulate",

@@ -16,14 +16,16 @@ MOVED = {
     "beam": ("pinflex.model.beam",),
     "description": ("pinflex.model.description",),
     "simulation": ("pinflex.model.simulation",),
+    "paths": ("pinflex.ocp.paths", "pinflex.paper.cases"),
     "pmp": ("pinflex.methods.pontryagin.canonical",),
     "problems": ("pinflex.ocp", "pinflex.ocp.weights", "pinflex.paper.cases",
-                 "pinflex.io.serialisation"),
+                 "pinflex.io.serialisation", "pinflex.ocp.kinematics"),
     "path_problems": ("pinflex.ocp", "pinflex.paper.cases"),
     "collocation": ("pinflex.methods.direct", "pinflex.results.direct_solution",
                     "pinflex.solvers.direct"),
-    "solver": ("pinflex.solvers.strategy", "pinflex.solvers.refinement"),
-    "solution": ("pinflex.results.solution", "pinflex.results.measures"),
+    "solver": ("pinflex.solvers.strategy", "pinflex.solvers.refinement", "pinflex.solvers.seeds",
+               "pinflex.solvers.bvp"),
+    "solution": ("pinflex.results.solution", "pinflex.results.measures", "pinflex.paper.cases"),
     "sweeps": ("pinflex.app.sweeps",),
     "cli": ("pinflex.app.cli",),
     "problem_file": ("pinflex.app.problem_file",),
@@ -50,6 +52,12 @@ class MovedModule(types.ModuleType):
                               "path goes in the next release", DeprecationWarning, stacklevel=2)
                 return getattr(module, attribute)
         raise AttributeError(f"module {self.__name__!r} has no attribute {attribute!r}")
+
+    def __dir__(self) -> list[str]:
+        names = set()
+        for target in self.__dict__["_targets"]:
+            names.update(getattr(importlib.import_module(target), "__all__", ()))
+        return sorted(names)
 
 
 def install() -> None:

@@ -44,3 +44,24 @@ def test_a_problems_old_methods_delegate_to_its_canonical_system(one_mode_arm):
         assert problem.to_dict()["kind"] == "point_to_point"
     with pytest.raises(AttributeError):
         problem.no_such_method  # noqa: B018
+
+
+def test_the_old_paths_module_and_a_problems_old_helpers(one_mode_arm):
+    import pinflex.paths
+
+    with pytest.warns(DeprecationWarning, match="pinflex.paper.cases"):
+        arc = pinflex.paths.paper_path()
+    with pytest.warns(DeprecationWarning, match="pinflex.ocp.paths"):
+        assert isinstance(arc, pinflex.paths.CircularArc)
+    problem = pinflex.paper_case(4, one_mode_arm)
+    with pytest.warns(DeprecationWarning, match="branch_candidates"):
+        assert len(problem.branch_problems()) == 4
+    with pytest.warns(DeprecationWarning, match="initial_guess"):
+        assert problem.initial_guess(11)[1].shape == (16, 11)
+    with pytest.warns(DeprecationWarning):
+        description = problem.to_dict()
+    with pytest.warns(DeprecationWarning, match="problem_from_dict"):
+        assert pinflex.PointToPoint.from_dict(description).weights == problem.weights
+    constrained = pinflex.paper_case(8, one_mode_arm)
+    with pytest.warns(DeprecationWarning, match="Pontryagin"):
+        assert constrained.epsilon == Pontryagin(constrained).minimiser.epsilon > 0.0

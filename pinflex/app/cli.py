@@ -4,7 +4,7 @@
                       [--formulation {constrained,elastic}]
                                          the paper's cases: solutions, figures, animations, tables
     pinflex solve PROBLEM.toml [--out DIR] [--tol T] [--no-html]
-                                         a problem described in a TOML file (pinflex.problem_file)
+                                         a problem described in a TOML file (pinflex.app.problem_file)
     pinflex sweep (PROBLEM.toml | --case K) --grid w_phi=1,10,100 [--grid ...] [--points FILE.toml]
                   [--out DIR] [--tol T] [--workers N] [--restart] [--objectives a,b,c]
                                          solve a problem over a grid of weights: measures, Pareto set

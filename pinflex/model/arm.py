@@ -158,7 +158,7 @@ class FlexibleArm:
     def from_urdf(cls, path: str | Path, n_modes: int | None = None,
                   damping_ratio: float | None = None,
                   gravity: tuple[float, float, float] | None = None) -> FlexibleArm:
-        """Load an arm from a URDF carrying a ``<pinflex>`` element (see :mod:`pinflex.description`).
+        """Load an arm from a URDF carrying a ``<pinflex>`` element (see :mod:`pinflex.model.description`).
 
         ``n_modes``, ``damping_ratio`` and ``gravity`` override the file's values. Anything that
         is not a planar chain of revolute joints ending in the flexible link is a ModelError.

@@ -386,7 +386,7 @@ def read_flexible_link(root: etree._Element, source: str = "URDF") -> FlexibleLi
     extension = root.find("pinflex")
     if extension is None:
         raise ModelError(f"{source} has no <pinflex> element, so no link is marked flexible "
-                         "(see pinflex.description for its format)")
+                         "(see pinflex.model.description for its format)")
     flexible = extension.find("flexible_link")
     if flexible is None:
         raise ModelError(f"{source}: <pinflex> has no <flexible_link> element")

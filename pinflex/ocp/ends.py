@@ -72,6 +72,14 @@ class Pose(enum.Enum):
     ON_PATH = "on the path: joint angles fixed at its inverse kinematics"
 
 
+def _read_only(end: End, *names: str) -> None:
+    """Freeze an end's arrays: the ends are shared by a problem's variations."""
+    for name in names:
+        array = np.array(getattr(end, name), dtype=float)
+        array.flags.writeable = False
+        object.__setattr__(end, name, array)
+
+
 class End(ABC):
     """An end of the motion, at rest. ``theta`` (N,) rad: the joint angles, fixed or (where
     they are free) the initial guess's; ``position`` (2,) m: the rigid tip there;
@@ -132,6 +140,9 @@ class JointEnd(End):
     target: Tip | Joints
     pose: Pose = Pose.GIVEN
 
+    def __post_init__(self) -> None:
+        _read_only(self, "theta", "position")
+
     @property
     def singular(self) -> bool:
         return self.pose in (Pose.STRETCHED, Pose.SINGULAR)
@@ -161,6 +172,9 @@ class TipEnd(End):
     angles_free = True
     note = "tip position; joint angles free (transversality)"
 
+    def __post_init__(self) -> None:
+        _read_only(self, "theta", "position")
+
     @property
     def tip_target(self) -> np.ndarray:
         return self.position
@@ -189,13 +203,16 @@ class PathEnd(End):
     angles_free = True
     note = "on the path; joint angles free (the constraint holds the tip)"
 
+    def __post_init__(self) -> None:
+        _read_only(self, "theta", "position")
+
     @classmethod
     def at(cls, arm: FlexibleArm, target: Tip, reference: np.ndarray) -> PathEnd:
         """The path's end ``target`` with the inverse kinematics nearest ``reference`` as the
         guess, and as free joints the r whose removal leaves the best conditioned columns of
         zeta there."""
         end = resolve_end(arm, target, "goal", reference)
-        zeta = arm.tip_jacobian(end.theta)
+        zeta = arm.tip_jacobian(end.theta, arm.create_data())
         nj = arm.n_joints
         free = max(itertools.combinations(range(nj), nj - 2), key=lambda joints: np.linalg.svd(
             np.delete(zeta, joints, axis=1), compute_uv=False)[-1])
@@ -224,15 +241,16 @@ def resolve_end(arm: FlexibleArm, target: Tip | Joints, name: str, reference: np
     angles are not free at all: the stretched arm (theta = (atan2(y, x), 0, ..., 0)) and any
     other pose where zeta loses rank are fixed in joint space, as is a tip end of an arm with no
     redundancy (N = Z)."""
+    data = arm.create_data()      # buffers of this call's own: ends are resolved in any thread
     if isinstance(target, Joints):
         theta = arm._vector(np.array(target.angles), arm.n_joints, f"{name} joint angles")
-        return JointEnd(theta, arm.rigid_tip(theta), target)
+        return JointEnd(theta, arm.rigid_tip(theta, data), target)
     if not isinstance(target, Tip):
         raise InputError(f"{name} must be a pinflex.Tip or pinflex.Joints, got {target!r}")
     position = target.position
     if not np.all(np.isfinite(position)):
         raise InputError(f"{name} tip position must be finite, got {tuple(position.tolist())}")
-    reach = float(np.linalg.norm(arm.rigid_tip(np.zeros(arm.n_joints))))
+    reach = float(np.linalg.norm(arm.rigid_tip(np.zeros(arm.n_joints), data)))
     distance = float(np.linalg.norm(position))
     if distance > reach * (1.0 + 1e-12):
         raise InputError(f"{name} tip position {tuple(position.tolist())} is out of reach: "
@@ -245,7 +263,7 @@ def resolve_end(arm: FlexibleArm, target: Tip | Joints, name: str, reference: np
     if theta is None:
         raise InputError(f"{name} tip position {tuple(position.tolist())} is not reachable by the "
                          "arm's inverse kinematics")
-    if np.linalg.svd(arm.tip_jacobian(theta), compute_uv=False)[-1] < 1e-8:
+    if np.linalg.svd(arm.tip_jacobian(theta, data), compute_uv=False)[-1] < 1e-8:
         return JointEnd(theta, position, target, Pose.SINGULAR)
     if arm.n_joints == 2:
         return JointEnd(theta, position, target, Pose.NOT_REDUNDANT)

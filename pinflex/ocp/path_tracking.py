@@ -63,13 +63,6 @@ class PathTracking(Problem):
     def path(self) -> TipPath:
         return self.reference_path
 
-    def tracking_error(self, x: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """e = p_e(q) - sigma_d(t) (m, 2) m and d e / d q (m, 2, n)."""
-        if t is None:
-            raise InputError("a path problem depends on time: pass the times t")
-        position, jacobian = self.arm.elastic_tip_batch(x[:, :self.arm.nq], self.create_data())
-        return position - self.path.position(t), jacobian
-
     def describe(self) -> str:
         w = self.weights
         return (f"elastic-tip tracking of {self.path!r}, weights w_phi={w.w_phi:g}, "

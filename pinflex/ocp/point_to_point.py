@@ -41,7 +41,8 @@ class PointToPoint(Problem):
     speed_limit : float or (N,) array, optional
         |dtheta_i| < limit (:class:`~pinflex.ocp.constraints.SpeedLimit`); ``speed_barrier``
         mu and ``speed_penalty`` the weights of Pontryagin's barrier and of its penalty beyond
-        the limit, which :func:`pinflex.solve` walks down.
+        the limit when the problem's canonical system is built as it is
+        (``Pontryagin(problem)``); :func:`pinflex.solve` walks its own, from the cost's size.
     joint_limits : (lower, upper), optional
         lower_i <= theta_i <= upper_i (rad, numbers or (N,) each;
         :class:`~pinflex.ocp.constraints.JointLimit`), kept like the speed limit.

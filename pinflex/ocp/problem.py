@@ -100,9 +100,8 @@ class Problem:
         if self.constraints.path is not None:
             return self.constraints.path.path
         for item in self.costs.items:
-            path = getattr(item.term, "path", None)
-            if isinstance(path, TipPath):
-                return path
+            if item.term.reference_path is not None:
+                return item.term.reference_path
         return None
 
     @property
@@ -111,6 +110,16 @@ class Problem:
         that plots and replays draw a desired path only where there is one)."""
         path = self.reference_path
         return None if path is None else (lambda t: path.position(np.atleast_1d(t)))
+
+    def tracking_error(self, x: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """e = p_e(q) - sigma_d(t) (m, 2) m of the reference path, and d e / d q (m, 2, n)."""
+        path = self.reference_path
+        if path is None:
+            raise InputError("this problem follows no tip path")
+        if t is None:
+            raise InputError("a path problem depends on time: pass the times t")
+        position, jacobian = self.arm.elastic_tip_batch(x[:, :self.arm.nq], self.create_data())
+        return position - path.position(t), jacobian
 
     @property
     def weights(self) -> object:
@@ -217,6 +226,8 @@ class Problem:
                           upper: float | np.ndarray | None = None, barrier: float = 1e-3,
                           penalty: float = 1e3) -> Problem:
         """The same problem with lower <= theta <= upper (rad; None: no joint limits)."""
+        if lower is not None and upper is None:
+            raise InputError("joint limits need both lower and upper")
         joints = None if lower is None else JointLimit.between(lower, upper, self.arm.n_joints,
                                                                barrier, penalty)
         return self._replaced(constraints=_with(self.constraints, joints=joints))
@@ -260,20 +271,48 @@ class Problem:
         _moved("to_dict", "pinflex.io.serialisation.problem_to_dict(problem)")
         return problem_to_dict(self)
 
+    @classmethod
+    def from_dict(cls, description: dict) -> Problem:
+        """Deprecated: :func:`pinflex.io.serialisation.problem_from_dict`."""
+        from ..io.serialisation import problem_from_dict
+
+        _moved("from_dict", "pinflex.io.serialisation.problem_from_dict(description)")
+        return problem_from_dict(description)
+
+    def branch_problems(self) -> list[Problem]:
+        """Deprecated: :func:`pinflex.solvers.seeds.branch_candidates`."""
+        from ..solvers.seeds import branch_candidates
+
+        _moved("branch_problems", "pinflex.solvers.seeds.branch_candidates(problem)")
+        return branch_candidates(self)
+
+    def initial_guess(self, n_nodes: int = 101) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Deprecated: :func:`pinflex.methods.guesses.initial_guess`."""
+        from ..methods.guesses import initial_guess
+
+        _moved("initial_guess", "pinflex.methods.guesses.initial_guess(problem, n_nodes)")
+        return initial_guess(self, n_nodes)
+
     def __getattr__(self, name: str) -> object:
-        """Deprecated: the canonical system's methods, which pinflex 0.1 had on its problems,
-        from :class:`pinflex.methods.pontryagin.Pontryagin`."""
+        """Deprecated: the canonical system's methods and the constrained problem's
+        regularisation ``epsilon``, which pinflex 0.1 had on its problems, from
+        :class:`pinflex.methods.pontryagin.Pontryagin`."""
         if name in _CANONICAL:
             from ..methods.pontryagin import Pontryagin
 
+            # built anew each time: a problem holds no buffers (code still on these names is
+            # slower than on a Pontryagin of its own)
+            canonical = Pontryagin(self)
             _moved(name, f"pinflex.methods.pontryagin.Pontryagin(problem).{name}")
-            return getattr(Pontryagin(self), name)
+            if name == "epsilon":
+                return canonical.minimiser.epsilon
+            return getattr(canonical, name)
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
 
 _CANONICAL = frozenset({"canonical", "costate_jacobian", "boundary_residual", "hamiltonian",
                         "hamiltonian_at", "hamiltonian_time_partial", "optimal_control",
-                        "cost_terms"})
+                        "cost_terms", "epsilon"})
 
 
 def _moved(name: str, where: str) -> None:

@@ -4,7 +4,7 @@
 
 - ``case<k>.npz`` / ``case<k>.json``: each case's :class:`~pinflex.Solution` (``Solution.save``);
 - ``case<k>.html``: its animation (:func:`pinflex.export_html`, the deflection magnified);
-- ``figures/case<k>_<figure>.png``: its figures (:func:`pinflex.plots.save_figures`), and
+- ``figures/case<k>_<figure>.png``: its figures (:func:`pinflex.viz.plots.save_figures`), and
   ``figures/cases1-4_<figure>.png`` (``cases5-8_...``) overlaying the converged cases of a group;
 - ``results.json``: the settings, and per case its status, metrics (``Solution.metrics``, with
   the signed range of the deflection, its mean |delta| and the time of its first peak), the

@@ -23,7 +23,8 @@ from .measures import TrajectoryMeasures
 
 __all__ = ["Solution", "json_value", "load_solution"]
 
-FORMAT_VERSION = 1
+#: 2: the problem as given, with the relaxation solved beside it (1: the relaxed problem).
+FORMAT_VERSION = 2
 
 
 @dataclass
@@ -37,7 +38,7 @@ class Solution(TrajectoryMeasures):
     ``diagnostics`` holds the solver's account: stages, continuation steps, branches tried.
     ``relaxation``: what Pontryagin's principle solved in place of the problem's own weights and
     limits (:class:`pinflex.methods.pontryagin.Relaxation`: the limits' smooth treatment at the
-    end of the continuation, say); None for the problem's own.
+    end of the continuation, say), as :func:`pinflex.solve` sets it; None: the problem's own.
     """
 
     problem: Problem
@@ -57,10 +58,10 @@ class Solution(TrajectoryMeasures):
         arm = problem.arm
         nj = arm.n_joints
         self.u = u
-        _, self.tau = arm.acceleration_control_batch(self.x, u)
+        _, self.tau = arm.acceleration_control_batch(self.x, u, canonical.data)
         self.delta = self.x[:, nj:arm.nq].sum(axis=1)
         self.hamiltonian = running + np.sum(self.costate * f, axis=1)      # H = Omega + lambda^T f
-        data = arm.create_data()
+        data = canonical.data
         self.elastic_tip = arm.elastic_tip_batch(self.x[:, :arm.nq], data)[0]
         still = np.zeros_like(self.theta)
         self.rigid_tip = arm.rigid_tip_motion_batch(self.theta, still, still, data)["position"]
@@ -189,7 +190,7 @@ def load_solution(path: str | Path) -> Solution:
         arrays = np.load(path)
     except (ValueError, OSError) as exc:
         raise PinflexError(f"cannot read the solution {path}: {exc}") from None
-    if meta.get("format") != FORMAT_VERSION:
+    if meta.get("format") not in (1, FORMAT_VERSION):
         raise PinflexError(f"{meta_path}: unknown format {meta.get('format')!r}")
     problem = problem_from_dict(meta["problem"])
     relaxation = meta.get("relaxation")

@@ -90,7 +90,7 @@ def peaks(canonical: Pontryagin, result: BVPResult | Guess) -> tuple[np.ndarray,
     nx, nj, nq = canonical.n_state, arm.n_joints, arm.nq
     x, costate = result.y[:nx].T, result.y[nx:].T
     u, *_ = canonical.canonical(x, costate, result.t)
-    _, tau = arm.acceleration_control_batch(x, u)
+    _, tau = arm.acceleration_control_batch(x, u, canonical.data)
     return np.max(np.abs(tau), axis=0), np.max(np.abs(x[:, nq:nq + nj]), axis=0)
 
 

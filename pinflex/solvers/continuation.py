@@ -6,9 +6,9 @@ chapter 1, for the natural-parameter walk).
 
 - :func:`weight_continuation`: large weights capped at 100 w_tau first, then walked
   geometrically to their targets;
-- :func:`limit_continuation`: the torque and speed limits from just beyond the unconstrained
-  peaks down to their targets, then sharpened (the torque saturation's smoothing to zero, the
-  speed barrier's weight down).
+- :func:`limit_continuation`: the torque, speed and joint limits from just beyond the
+  unconstrained peaks down to their targets, then sharpened (the torque saturation's smoothing
+  to zero, the barriers' weight down).
 """
 
 from __future__ import annotations

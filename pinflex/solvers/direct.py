@@ -45,7 +45,7 @@ def solve_direct(problem: Problem, mesh: int | np.ndarray = 100, tol: float = 1e
     z, multipliers, stats = run_ipopt(nlp, z0, tol, max_iterations, verbose)
     seconds = time.perf_counter() - start
     x, u = nlp.split(z)
-    tau = nlp._point(z).tau
+    tau = nlp.torques(z)
     costate, parameters = nlp.costate_estimate(z, multipliers)
     residual = nlp.constraints(z)
     violation = float(np.max(np.maximum(nlp.constraint_lower - residual,

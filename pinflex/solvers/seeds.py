@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import itertools
 import multiprocessing
+import threading
 import warnings
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
@@ -74,26 +75,30 @@ def in_processes(function: Callable, arguments: list[tuple], workers: int) -> li
     """[function(*a) for a in arguments], shared among ``workers`` processes forked from this
     one when there are several calls (serially where fork is unavailable). The workers inherit
     the calls rather than receive them pickled, so a problem with a user's callable travels;
-    the results come back pickled."""
+    the results come back pickled. Each call's tasks sit under a key of their own, so threads
+    that solve at once do not see each other's."""
     if workers <= 1 or len(arguments) <= 1 or "fork" not in multiprocessing.get_all_start_methods():
         return [function(*a) for a in arguments]
-    global _TASKS
-    _TASKS = (function, arguments)
+    key = object()
+    with _TASKS_LOCK:
+        _TASKS[id(key)] = (function, arguments)
     try:
-        # the pool forks its workers when the tasks are submitted, after _TASKS is set
+        # the pool forks its workers when the tasks are submitted, after the table has them
         with ProcessPoolExecutor(min(workers, len(arguments)),
                                  multiprocessing.get_context("fork")) as pool:
-            futures = [pool.submit(_task, k) for k in range(len(arguments))]
+            futures = [pool.submit(_task, id(key), k) for k in range(len(arguments))]
             return [future.result() for future in futures]
     finally:
-        _TASKS = None
+        with _TASKS_LOCK:
+            del _TASKS[id(key)]
 
 
-_TASKS: tuple[Callable, list[tuple]] | None = None
+_TASKS: dict[int, tuple[Callable, list[tuple]]] = {}
+_TASKS_LOCK = threading.Lock()
 
 
-def _task(k: int) -> object:
-    function, arguments = _TASKS
+def _task(key: int, k: int) -> object:
+    function, arguments = _TASKS[key]
     return function(*arguments[k])
 
 

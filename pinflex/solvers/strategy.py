@@ -107,6 +107,7 @@ def _check_arguments(problem: object, tol: float, coarse_tol: float, workers: ob
                      seed: object) -> None:
     if not isinstance(problem, Problem):
         raise InputError(f"solve() takes a pinflex problem, got {type(problem).__name__}")
+    Pontryagin(problem)       # refuses, before any seed is solved, what the principle cannot take
     if not (0.0 < tol < 1.0 and 0.0 < coarse_tol < 1.0):
         raise InputError(f"tolerances must lie in (0, 1), got tol={tol!r}, coarse_tol={coarse_tol!r}")
     if workers is not None and not (isinstance(workers, int) and workers >= 1):

@@ -17,6 +17,7 @@ OBJECTIVES = {
     "cost": "J",
     "torque_violation_Nm": "max_i excess of |tau_i| over the arm's limit, N m",
     "speed_violation_rad_s": "max_i excess of |dtheta_i| over the arm's limit, rad/s",
+    "joint_violation_rad": "max_i excess of theta_i beyond the problem's joint limits, rad",
 }
 DEFAULT_OBJECTIVES = ("peak_deflection_mm", "torque_energy", "peak_speed_rad_s")
 
@@ -35,9 +36,11 @@ def point_metrics(solution: Solution) -> dict:
         "peak_torque_Nm": float(np.max(solution.max_torque)),
         "torque_violation_Nm": float(np.max(violations["torque"])),
         "speed_violation_rad_s": float(np.max(violations["speed"])),
+        "joint_violation_rad": float(np.max(violations["joints"])),
     }
     metrics["violates_limits"] = bool(metrics["torque_violation_Nm"] > 0
-                                      or metrics["speed_violation_rad_s"] > 0)
+                                      or metrics["speed_violation_rad_s"] > 0
+                                      or metrics["joint_violation_rad"] > 0)
     if "max_tracking_error_mm" in (full := solution.metrics()):
         metrics["max_tracking_error_mm"] = full["max_tracking_error_mm"]
     return metrics

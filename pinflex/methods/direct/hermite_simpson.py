@@ -186,6 +186,10 @@ class HermiteSimpson:
                 point.x, point.u, self.data)
         return point
 
+    def torques(self, z: np.ndarray) -> np.ndarray:
+        """tau = R2(x, u) at the collocation points (P, N) N m."""
+        return self._point(z).tau
+
     def _points(self, x: np.ndarray, tau: np.ndarray) -> Evaluation:
         return Evaluation(self.arm, self.data, x, tau, self.times)
 

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...errors import InputError
 from ...model.arm import AccelerationControlDerivatives, ArmData, FlexibleArm
 from ...ocp.constraints import RigidTipOnPath, TorqueLimit
 from ...ocp.problem import Problem
@@ -54,7 +55,7 @@ class Control:
     mu: np.ndarray | None = None
 
 
-def _select(slope_phi: np.ndarray, arm: FlexibleArm) -> np.ndarray:
+def costate_selection(slope_phi: np.ndarray, arm: FlexibleArm) -> np.ndarray:
     """d(lambda_dtheta + A^T lambda_dphi)/d lambda = [0 0 I A^T], (m, N, n_x)."""
     m, nj, nq = len(slope_phi), arm.n_joints, arm.nq
     select = np.zeros((m, nj, arm.nx))
@@ -91,7 +92,7 @@ class LinearMinimiser:
         return control.g
 
     def costate_derivatives(self, control: Control, select: np.ndarray, zeta: np.ndarray | None
-                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, None]:
+                            ) -> tuple[np.ndarray, np.ndarray, None]:
         """(du/d lambda (m, N, n_x), d price/d lambda (m, N, n_x), d mu/d lambda or None), from
         select = d(lambda_dtheta + A^T lambda_dphi)/d lambda and the partials' zeta."""
         inverse = np.linalg.inv(control.slope_tau)
@@ -171,6 +172,8 @@ class PathMinimiser(LinearMinimiser):
         return c_matrix @ np.swapaxes(c_matrix, 1, 2) + self.epsilon * np.eye(c_matrix.shape[1])
 
     def control(self, x: np.ndarray, costate: np.ndarray, t: np.ndarray | None) -> Control:
+        if t is None:
+            raise InputError("a path problem depends on time: pass the times t")
         arm, w_tau = self.arm, self.w_tau
         nj, nq = arm.n_joints, arm.nq
         theta, dtheta = x[:, :nj], x[:, nq:nq + nj]

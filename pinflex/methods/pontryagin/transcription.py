@@ -27,7 +27,7 @@ from ...ocp.evaluation import Evaluation
 from ...ocp.problem import Problem
 from .barrier import JointBarrier, SpeedBarrier
 from .canonical import CanonicalProblem
-from .minimisers import _select, minimiser_for
+from .minimisers import costate_selection, minimiser_for
 from .relaxation import Relaxation
 
 __all__ = ["END_PENALTY", "Pontryagin"]
@@ -110,7 +110,7 @@ class Pontryagin(CanonicalProblem):
         lam_dphi = costate[:, nq + nj:]
         control = minimiser.control(x, costate, t)
         base, constraint, zeta = minimiser.partials(x, control.u)
-        du, dprice, dmu = minimiser.costate_derivatives(control, _select(control.slope_phi, arm),
+        du, dprice, dmu = minimiser.costate_derivatives(control, costate_selection(control.slope_phi, arm),
                                                         zeta)
         price = minimiser.price(control, zeta)
         jacobian = np.zeros((m, 2 * nx, nx))

@@ -31,6 +31,15 @@ def limit_vector(value: float | np.ndarray, n_joints: int, name: str) -> np.ndar
     return limit
 
 
+def _frozen(owner: object, **arrays: object) -> None:
+    """Set ``owner``'s fields to read-only float copies of ``arrays`` (the parts are shared by
+    a problem's variations, so nothing may change them in place)."""
+    for name, value in arrays.items():
+        array = np.array(value, dtype=float)
+        array.flags.writeable = False
+        object.__setattr__(owner, name, array)
+
+
 def _non_negative(value: float, name: str, low: float = 0.0) -> float:
     if not (isinstance(value, int | float) and np.isfinite(value) and value >= low):
         raise InputError(f"{name} must be a number >= {low:g}, got {value!r}")
@@ -47,6 +56,7 @@ class TorqueLimit:
 
     def __post_init__(self) -> None:
         _non_negative(self.smoothing, "torque_smoothing")
+        _frozen(self, limit=self.limit)
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,6 +71,7 @@ class SpeedLimit:
     def __post_init__(self) -> None:
         _non_negative(self.barrier, "speed_barrier", 1e-300)
         _non_negative(self.penalty, "speed_penalty")
+        _frozen(self, limit=self.limit)
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +87,7 @@ class JointLimit:
     def __post_init__(self) -> None:
         _non_negative(self.barrier, "joint_barrier", 1e-300)
         _non_negative(self.penalty, "joint_penalty")
+        _frozen(self, lower=self.lower, upper=self.upper)
 
     @classmethod
     def between(cls, lower: object, upper: object, n_joints: int, barrier: float = 1e-3,

@@ -41,6 +41,9 @@ class CostTerm(ABC):
     torque_quadratic: bool = False
     #: l depends on t explicitly (then :meth:`time_partial` gives dl/dt).
     time_varying: bool = False
+    #: The desired tip path the term tracks, if any: the problem's reference path (its
+    #: initial guess, its tracking measures, a desired path in the plots).
+    reference_path = None
 
     @abstractmethod
     def calc(self, points: Evaluation) -> np.ndarray:

@@ -37,7 +37,8 @@ class CostSum:
             if not isinstance(item.term, CostTerm):
                 raise InputError(f"cost term {item.name!r} must be a pinflex.ocp.CostTerm, got "
                                  f"{type(item.term).__name__}")
-            if not (isinstance(item.weight, int | float) and np.isfinite(item.weight)
+            if isinstance(item.weight, bool) or not (
+                    isinstance(item.weight, int | float) and np.isfinite(item.weight)
                     and item.weight >= 0.0):
                 raise InputError(f"the weight of cost term {item.name!r} must be a finite "
                                  f"number >= 0, got {item.weight!r}")
@@ -58,7 +59,8 @@ class CostSum:
         unknown = set(weights) - set(self.weights)
         if unknown:
             raise InputError(f"no cost term {sorted(unknown)}: the terms are {list(self.weights)}")
-        return CostSum(tuple(WeightedTerm(item.name, float(weights.get(item.name, item.weight)),
+        # the sum checks the weights (a finite number >= 0 each) as it is built
+        return CostSum(tuple(WeightedTerm(item.name, weights.get(item.name, item.weight),
                                           item.term) for item in self.items))
 
     def with_term(self, name: str, weight: float, term: CostTerm) -> CostSum:

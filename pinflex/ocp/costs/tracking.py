@@ -19,7 +19,7 @@ class TipTracking(CostTerm):
     time_varying = True
 
     def __init__(self, path: TipPath) -> None:
-        self.path = path
+        self.path = self.reference_path = path
 
     def error(self, points: Evaluation) -> np.ndarray:
         """e (m, 2) m."""
