@@ -85,3 +85,15 @@ def p2p_problem(one_mode_arm) -> pinflex.PointToPoint:
 @pytest.fixture(scope="session")
 def p2p_solution(p2p_problem) -> pinflex.Solution:
     return pinflex.solve(p2p_problem, tol=1e-4, branches=False)
+
+
+@pytest.fixture
+def problem(p2p_problem) -> pinflex.PointToPoint:
+    """:func:`p2p_problem`, for the modules that do not define a ``problem`` of their own."""
+    return p2p_problem
+
+
+@pytest.fixture
+def solution(p2p_solution) -> pinflex.Solution:
+    """:func:`p2p_solution`, likewise."""
+    return p2p_solution

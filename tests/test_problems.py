@@ -17,11 +17,6 @@ from pinflex.solvers.seeds import branch_candidates
 GOAL = Tip(1.27, 0.1)
 
 
-@pytest.fixture
-def problem(p2p_problem) -> PointToPoint:
-    return p2p_problem
-
-
 def test_stretched_start_is_fixed_in_joint_space_and_the_goal_is_free(problem):
     assert isinstance(problem.start, JointEnd) and problem.start.pose is Pose.STRETCHED
     assert problem.start.singular

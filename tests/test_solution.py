@@ -7,20 +7,10 @@ import numpy as np
 import pytest
 
 import pinflex
-from pinflex import PointToPoint, Tip
+from pinflex import Tip
 from pinflex.methods.pontryagin import Pontryagin
 
 GOAL = Tip(1.27, 0.1)
-
-
-@pytest.fixture
-def problem(p2p_problem) -> PointToPoint:
-    return p2p_problem
-
-
-@pytest.fixture
-def solution(p2p_solution) -> pinflex.Solution:
-    return p2p_solution
 
 
 def test_solution_meets_the_boundary_conditions(solution, problem):

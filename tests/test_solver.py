@@ -17,16 +17,6 @@ from pinflex.solvers.seeds import branch_candidates
 GOAL = Tip(1.27, 0.1)
 
 
-@pytest.fixture
-def problem(p2p_problem) -> PointToPoint:
-    return p2p_problem
-
-
-@pytest.fixture
-def solution(p2p_solution) -> pinflex.Solution:
-    return p2p_solution
-
-
 def test_halving_the_tolerance_changes_the_cost_by_less_than_1e_4(problem, solution):
     finer = pinflex.solve(problem, tol=5e-5, branches=False)
     assert finer.converged

@@ -20,6 +20,7 @@ from ..errors import InputError, SingularPoseError
 from ..model.arm import FlexibleArm
 from .constraints import Constraints, RigidTipOnPath
 from .ends import JointEnd, PathEnd, Pose, Tip, resolve_end
+from .evaluation import Evaluation
 from .path_tracking import check_path, path_cost
 from .paths import TipPath
 from .point_to_point import _weights
@@ -87,10 +88,7 @@ class PathConstrained(Problem):
 
     def path_deviation(self, x: np.ndarray, t: np.ndarray) -> np.ndarray:
         """|sigma(theta) - sigma_d(t)| (m,) m: how well the rigid tip keeps to the path."""
-        nj = self.arm.n_joints
-        still = np.zeros((len(x), nj))
-        position = self.arm.rigid_tip_motion_batch(x[:, :nj], still, still,
-                                                   self.create_data())["position"]
+        position = Evaluation(self.arm, self.create_data(), x, None, t).rigid_tip
         return np.linalg.norm(position - self.path.position(t), axis=1)
 
     def describe(self) -> str:

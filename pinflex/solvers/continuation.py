@@ -13,8 +13,9 @@ chapter 1, for the natural-parameter walk).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -108,33 +109,8 @@ def limit_continuation(canonical: Pontryagin, target: Relaxation, start: BVPResu
 
     ``at_limits``: ``start`` (a guess from a direct solution, say) already holds the limits;
     only the sharpening walks, from the barrier weight ``barrier``."""
-    torque_target, speed_target = target.torque_limit, target.speed_limit
-    joint_target = target.joint_range
-    problem = canonical.problem
-    if at_limits:
-        torque_start, speed_start, joint_start, mu0 = (torque_target, speed_target, joint_target,
-                                                       barrier)
-    else:
-        torque_peak, speed_peak = peaks(canonical, start)
-        torque_start = None if torque_target is None else np.maximum(torque_target,
-                                                                     1.1 * torque_peak)
-        speed_start = None if speed_target is None else np.maximum(speed_target,
-                                                                   1.1 * speed_peak)
-        joint_start = None if joint_target is None else np.maximum(
-            joint_target, 1.1 * np.max(np.abs(start.y[:problem.arm.n_joints].T
-                                              - target.joints.centre), axis=0))
-        mu0 = 0.01 * abs(cost(canonical, start)) / problem.duration / problem.arm.n_joints
-
-    def walk(a: np.ndarray | None, b: np.ndarray | None, s: float) -> np.ndarray | None:
-        return None if a is None else np.exp((1.0 - s) * np.log(a) + s * np.log(b))
-
-    def step_at(s: float, k: float) -> Pontryagin:
-        torque, speed = walk(torque_start, torque_target, s), walk(speed_start, speed_target, s)
-        smoothing = 0.0 if torque is None else _level(WIDTHS, k) * float(np.max(torque))
-        return canonical.relaxed(target.with_limits(torque, smoothing, speed,
-                                                    mu0 * _level(BARRIERS, k), 1e6 * mu0,
-                                                    walk(joint_start, joint_target, s)))
-
+    walk = _Walk.of(canonical, target, start, barrier if at_limits else None)
+    step_at = functools.partial(walk.step, canonical, target)
     path = [(0.0, 0.0), (1.0, 0.0)] + [(1.0, float(k)) for k in range(1, len(WIDTHS))]
     if at_limits:
         path = path[1:]
@@ -159,6 +135,53 @@ def limit_continuation(canonical: Pontryagin, target: Relaxation, start: BVPResu
     if reached_step is None:
         return step_at(*path[0]), attempt, steps
     return reached_step, current, steps
+
+
+@dataclass(frozen=True)
+class _Walk:
+    """Where the limits' walk starts (torque, speed (N,) and the joint limits' half range (N,),
+    each None where absent) and the barriers' first weight mu0."""
+
+    torque: np.ndarray | None
+    speed: np.ndarray | None
+    joints: np.ndarray | None
+    mu0: float
+
+    @classmethod
+    def of(cls, canonical: Pontryagin, target: Relaxation, start: BVPResult | Guess,
+           barrier: float | None) -> _Walk:
+        """From the limits themselves with the barrier weight ``barrier`` (a start that holds
+        them already), or else from just beyond ``start``'s peaks with mu0 1 % of its mean cost
+        rate per joint."""
+        if barrier is not None:
+            return cls(target.torque_limit, target.speed_limit, target.joint_range, barrier)
+        problem = canonical.problem
+        torque_peak, speed_peak = peaks(canonical, start)
+
+        def beyond(limit: np.ndarray | None, peak: np.ndarray) -> np.ndarray | None:
+            return None if limit is None else np.maximum(limit, 1.1 * peak)
+
+        joints = None if target.joints is None else np.max(np.abs(
+            start.y[:problem.arm.n_joints].T - target.joints.centre), axis=0)
+        mu0 = 0.01 * abs(cost(canonical, start)) / problem.duration / problem.arm.n_joints
+        return cls(beyond(target.torque_limit, torque_peak),
+                   beyond(target.speed_limit, speed_peak),
+                   None if joints is None else beyond(target.joint_range, joints), mu0)
+
+    def step(self, canonical: Pontryagin, target: Relaxation, s: float, k: float) -> Pontryagin:
+        """The transcription at walk s (0: the start's levels, 1: the targets) and sharpening k
+        (an index into :data:`WIDTHS` and :data:`BARRIERS`)."""
+        torque = _geometric(self.torque, target.torque_limit, s)
+        smoothing = 0.0 if torque is None else _level(WIDTHS, k) * float(np.max(torque))
+        return canonical.relaxed(target.with_limits(
+            torque, smoothing, _geometric(self.speed, target.speed_limit, s),
+            self.mu0 * _level(BARRIERS, k), 1e6 * self.mu0,
+            _geometric(self.joints, target.joint_range, s)))
+
+
+def _geometric(a: np.ndarray | None, b: np.ndarray | None, s: float) -> np.ndarray | None:
+    """a^(1-s) b^s, elementwise; None where there is no limit."""
+    return None if a is None else np.exp((1.0 - s) * np.log(a) + s * np.log(b))
 
 
 def _level(values: tuple[float, ...], k: float) -> float:

@@ -11,7 +11,8 @@ import numpy as np
 from ..methods.pontryagin import BVPResult
 from ..ocp.problem import Problem
 
-__all__ = ["SeedTrial", "Stage", "StageRecord", "failed_result", "stage_record", "trial_record"]
+__all__ = ["SeedTrial", "Stage", "StageRecord", "failed_result", "seed_label", "stage_record",
+           "trial_record"]
 
 
 class Stage:
@@ -27,6 +28,11 @@ class Stage:
 _LABELS = {Stage.DIRECT_SEED: "direct from {start}", Stage.FROM_DIRECT_SEED:
            "direct collocation ({start})", Stage.WARM_START: "warm start",
            Stage.WARM_START_AT_LIMITS: "direct warm start", Stage.BRANCH_SEED: "{start}"}
+
+
+def seed_label(stage: str, start_branch: str) -> str:
+    """A seed's stage (:class:`Stage`) and the branch it started from, in words."""
+    return _LABELS[stage].format(start=start_branch)
 
 
 @dataclass(frozen=True)
@@ -47,7 +53,7 @@ class SeedTrial:
     @property
     def seed_branch(self) -> str:
         """The stage and start in words."""
-        return _LABELS[self.stage].format(start=self.start_branch)
+        return seed_label(self.stage, self.start_branch)
 
     def as_dict(self) -> dict:
         """The record in ``diagnostics["branches"]``: the fields, and ``seed_branch``."""

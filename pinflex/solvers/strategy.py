@@ -37,7 +37,7 @@ from .bvp import cost, warm_start
 from .continuation import limit_continuation, start_at_limits
 from .fallback import direct_rescue
 from .outcome import Failure, Settings, failure, finish
-from .records import Stage, failed_result, trial_record
+from .records import Stage, failed_result, seed_label, trial_record
 from .seeds import branch_candidates, coarse_solves, direct_seed, seeds_every_branch
 
 __all__ = ["solve"]
@@ -149,7 +149,7 @@ def _warm_start(problem: Problem, guess: Solution | DirectSolution | None, branc
                                    run.workers, run.say)
         trials.extend(seeds)
         stage, start = Stage.FROM_DIRECT_SEED, problem.branch_label(guess.x[-1, :nj])
-    label = trial_record(stage, start, problem, False, None, None, "")["seed_branch"]
+    label = seed_label(stage, start)
     if isinstance(guess, DirectSolution) and not guess.converged:
         trials.append(trial_record(stage, start, problem, False, None, None, guess.summary()))
         return None

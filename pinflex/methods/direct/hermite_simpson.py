@@ -100,8 +100,7 @@ class HermiteSimpson:
     def _groups(self) -> list[RowGroup]:
         """The row groups of the problem's parts, each placed after the last."""
         problem, constraints = self.problem, self.problem.constraints
-        self.defects = Defects(self)
-        groups: list[RowGroup] = [self.defects]
+        groups: list[RowGroup] = [Defects(self)]
         for point, end in ((0, problem.start), (self.n_points - 1, problem.goal)):
             if end.tip_target is not None:
                 groups.append(TipEndRows(point, end.tip_target))
@@ -219,11 +218,14 @@ class HermiteSimpson:
         nx = self.nx
         _, state, torque = self.costs.calc_diff(self._points(x, d.tau))
         price = (sigma * self.quadrature)[:, None] * torque                    # (P, N)
-        modal = self.defects.modal_price(self, multipliers)                    # (P, M)
+        modal = np.zeros((self.n_points, self.arm.n_modes))                    # (P, M)
         for group in self.groups:
             extra = group.torque_price(self, multipliers)
             if extra is not None:
                 price = price + extra
+            extra = group.modal_price(self, multipliers)
+            if extra is not None:
+                modal = modal + extra
         gradient = np.empty((self.n_points, self.width))
         gradient[:, :nx] = (sigma * self.quadrature[:, None] * state
                             + np.einsum("kn,kni->ki", price, d.tau_dx)
@@ -290,7 +292,7 @@ class HermiteSimpson:
         """lambda at the points (P, 2n) and the tip ends' transversality multipliers, from
         the defect multipliers (see the module docstring)."""
         nx = self.nx
-        defect = self.defects.own(multipliers).reshape(self.n_intervals, 2, nx)
+        defect = self.groups[0].own(multipliers).reshape(self.n_intervals, 2, nx)   # the defects
         simpson, hermite = defect[:, 0], defect[:, 1]
         costate = np.empty((self.n_points, nx))
         costate[1::2] = -simpson

@@ -65,6 +65,10 @@ class RowGroup(ABC):
         """What the rows' multipliers add to the price of tau at each point (P, N), or None."""
         return None
 
+    def modal_price(self, nlp, multipliers: np.ndarray) -> np.ndarray | None:
+        """What the rows' multipliers put on R1 = ddphi at each point (P, M), or None."""
+        return None
+
     def add_gradient(self, nlp, point: Point, multipliers: np.ndarray,
                      gradient: np.ndarray) -> None:
         """Add the multipliers' terms of the Lagrangian's gradient (P, width) that are not
