@@ -9,7 +9,14 @@ problem says what is solved, composed of ends, weighted cost terms and constrain
 """
 
 from . import _compat
-from .errors import ConvergenceWarning, InputError, ModelError, PinflexError, SingularPoseError
+from .errors import (
+    ConvergenceWarning,
+    InputError,
+    ModelError,
+    NonFiniteError,
+    PinflexError,
+    SingularPoseError,
+)
 from .model.arm import (
     MODELS_DIR,
     AccelerationControlDerivatives,
@@ -64,6 +71,7 @@ __all__ = [
     "InputError",
     "Joints",
     "ModelError",
+    "NonFiniteError",
     "PathConstrained",
     "PathTracking",
     "PathWeights",

@@ -20,6 +20,15 @@ class InputError(PinflexError, ValueError):
     """An argument passed to the API has the wrong shape, type or value."""
 
 
+class NonFiniteError(InputError):
+    """An array holds NaN or infinite values where the model needs finite ones. ``name``: the
+    argument's name. Inside a solve it means that an iterate diverged, and the stage fails."""
+
+    def __init__(self, name: str, detail: str = "") -> None:
+        super().__init__(f"{name} contains non-finite values{detail}")
+        self.name = name
+
+
 class ConvergenceWarning(UserWarning):
     """A solver returned a result that did not converge; its ``converged`` flag is False."""
 

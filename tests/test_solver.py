@@ -37,7 +37,7 @@ def test_joint_space_ends_need_no_multipliers(one_mode_arm):
 def test_a_failed_solve_says_so(problem):
     with pytest.warns(pinflex.ConvergenceWarning):
         failed = pinflex.solve(problem, tol=1e-4, branches=False, coarse_max_nodes=120,
-                               max_nodes=150)
+                               max_nodes=150, fallback=False)
     assert not failed.converged and not failed.metrics()["converged"]
     assert failed.diagnostics["failure_kind"] in (Failure.NO_BRANCH, Failure.REFINEMENT)
     if failed.diagnostics["failure_kind"] == Failure.REFINEMENT:

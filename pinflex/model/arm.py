@@ -36,7 +36,7 @@ import numpy as np
 import pinocchio as pin
 from lxml import etree
 
-from ..errors import InputError, ModelError
+from ..errors import InputError, ModelError, NonFiniteError
 from .beam import AX, AY, EulerBernoulliBeam
 from .description import FlexibleLinkDescription, parse_urdf_file, read_flexible_link
 
@@ -653,7 +653,7 @@ class FlexibleArm:
                              f"({self.n_joints} joints, {self.n_modes} modes), got "
                              f"shape {array.shape}")
         if not np.isfinite(array).all():
-            raise InputError(f"{name} contains non-finite values: {array}")
+            raise NonFiniteError(name, f": {array}")
         return array
 
     def _matrix(self, value: object, columns: int, name: str) -> np.ndarray:
@@ -661,7 +661,7 @@ class FlexibleArm:
         if array.ndim != 2 or array.shape[1] != columns:
             raise InputError(f"{name} must have shape (m, {columns}), got shape {array.shape}")
         if not np.all(np.isfinite(array)):
-            raise InputError(f"{name} contains non-finite values")
+            raise NonFiniteError(name)
         return array
 
     def __repr__(self) -> str:

@@ -19,6 +19,7 @@ from ..errors import InputError, PinflexError
 from ..io.serialisation import problem_from_dict, problem_to_dict
 from ..methods.pontryagin import Pontryagin, Relaxation
 from ..ocp.problem import Problem
+from .direct_solution import DirectSolution
 from .measures import TrajectoryMeasures
 
 __all__ = ["Solution", "json_value", "load_solution"]
@@ -39,6 +40,10 @@ class Solution(TrajectoryMeasures):
     ``relaxation``: what Pontryagin's principle solved in place of the problem's own weights and
     limits (:class:`pinflex.methods.pontryagin.Relaxation`: the limits' smooth treatment at the
     end of the continuation, say), as :func:`pinflex.solve` sets it; None: the problem's own.
+    ``controls`` (n_t, N) rad/s^2: the joint accelerations of a direct-collocation solution
+    (:meth:`from_direct`; the limits hard bounds, the costates estimated from the NLP's
+    multipliers), from which tau and the cost are computed; None (Pontryagin's): u* from the
+    costates. ``method`` says which.
     """
 
     problem: Problem
@@ -50,24 +55,46 @@ class Solution(TrajectoryMeasures):
     branch: str = ""
     diagnostics: dict = field(default_factory=dict)
     relaxation: Relaxation | None = None
+    controls: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         problem = self.problem
         canonical = Pontryagin(problem, self.relaxation)
-        u, f, _, running = canonical.canonical(self.x, self.costate, self.t)
         arm = problem.arm
         nj = arm.n_joints
+        if self.controls is None:
+            u, f, _, running = canonical.canonical(self.x, self.costate, self.t)
+            self.hamiltonian = running + np.sum(self.costate * f, axis=1)   # H = Omega + lambda^T f
+        else:
+            u = self.controls
+            self.hamiltonian = canonical.hamiltonian_at(self.x, u, self.costate, self.t)
         self.u = u
         _, self.tau = arm.acceleration_control_batch(self.x, u, canonical.data)
         self.delta = self.x[:, nj:arm.nq].sum(axis=1)
-        self.hamiltonian = running + np.sum(self.costate * f, axis=1)      # H = Omega + lambda^T f
         data = canonical.data
         self.elastic_tip = arm.elastic_tip_batch(self.x[:, :arm.nq], data)[0]
         still = np.zeros_like(self.theta)
         self.rigid_tip = arm.rigid_tip_motion_batch(self.theta, still, still, data)["position"]
+        terms = canonical.cost_terms(self.x, self.tau, self.t)
+        if self.controls is not None:
+            running = sum(terms.values())
         self.cost = float(simpson(running, x=self.t))
-        self.cost_terms = {name: float(simpson(values, x=self.t))
-                           for name, values in canonical.cost_terms(self.x, self.tau, self.t).items()}
+        self.cost_terms = {name: float(simpson(values, x=self.t)) for name, values in terms.items()}
+
+    @classmethod
+    def from_direct(cls, direct: DirectSolution, diagnostics: dict | None = None) -> Solution:
+        """A converged direct-collocation solution as a Solution of its problem (on its
+        collocation points, the limits hard bounds, no relaxation), ``method`` "direct"."""
+        problem = direct.problem
+        return cls(problem, direct.t, direct.x, direct.costate, direct.parameters,
+                   converged=direct.converged, branch=problem.branch_label(direct.theta[-1]),
+                   diagnostics={} if diagnostics is None else diagnostics,
+                   relaxation=Relaxation.of(problem).free(), controls=direct.u)
+
+    @property
+    def method(self) -> str:
+        """"pontryagin" (the canonical system solved) or "direct" (direct collocation)."""
+        return "pontryagin" if self.controls is None else "direct"
 
     # ------------------------------------------------------------------ measures
     @property
@@ -121,7 +148,8 @@ class Solution(TrajectoryMeasures):
         first, second = self.deflection_peaks()
         violations = self.limit_violations()
         return {
-            "converged": self.converged, "branch": self.branch, "cost": self.cost,
+            "converged": self.converged, "method": self.method, "branch": self.branch,
+            "cost": self.cost,
             "cost_terms": self.cost_terms,
             "max_deflection_mm": 1e3 * self.max_deflection,
             "deflection_peak_times_s": [first, second],
@@ -151,6 +179,8 @@ class Solution(TrajectoryMeasures):
     def summary(self) -> str:
         m = self.metrics()
         verdict = "converged" if self.converged else "NOT CONVERGED"
+        if self.method == "direct":
+            verdict += " (by direct collocation)"
         terms = ", ".join(f"{k} {v:.4g}" for k, v in self.cost_terms.items())
         return (f"{verdict}, branch {self.branch}: J = {self.cost:.6g} ({terms}); "
                 f"max |delta| {m['max_deflection_mm']:.3f} mm at "
@@ -170,10 +200,12 @@ class Solution(TrajectoryMeasures):
         path.parent.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(path, t=self.t, x=self.x, costate=self.costate,
                             parameters=self.parameters, u=self.u, tau=self.tau,
-                            delta=self.delta, hamiltonian=self.hamiltonian)
+                            delta=self.delta, hamiltonian=self.hamiltonian,
+                            **({} if self.controls is None else {"controls": self.controls}))
         meta = {"format": FORMAT_VERSION, "problem": problem_to_dict(self.problem),
                 "relaxation": None if self.relaxation is None else self.relaxation.to_dict(),
-                "converged": self.converged, "branch": self.branch, "metrics": self.metrics(),
+                "converged": self.converged, "method": self.method, "branch": self.branch,
+                "metrics": self.metrics(),
                 "diagnostics": self.diagnostics}
         path.with_suffix(".json").write_text(json.dumps(meta, indent=2, default=json_value))
         return path
@@ -197,7 +229,8 @@ def load_solution(path: str | Path) -> Solution:
     return Solution(problem, arrays["t"], arrays["x"], arrays["costate"], arrays["parameters"],
                     converged=bool(meta["converged"]), branch=meta.get("branch", ""),
                     diagnostics=meta.get("diagnostics", {}),
-                    relaxation=None if relaxation is None else Relaxation.from_dict(relaxation))
+                    relaxation=None if relaxation is None else Relaxation.from_dict(relaxation),
+                    controls=arrays["controls"] if "controls" in arrays.files else None)
 
 
 def json_value(value: object) -> object:

@@ -4,33 +4,46 @@ the problem itself (its limits as hard bounds), and Pontryagin's coarse solve fr
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass, field
 
 from ..methods.pontryagin import BVPResult, Pontryagin
 from ..ocp.problem import Problem
+from ..results.direct_solution import DirectSolution
 from .bvp import warm_start
 from .continuation import start_at_limits
 from .seeds import direct_solution
 
-__all__ = ["direct_rescue"]
+__all__ = ["Rescue", "direct_rescue"]
 
 Progress = Callable[[str], None]
 
 
-def direct_rescue(problem: Problem, tol: float, max_nodes: int, say: Progress
-                  ) -> tuple[tuple[Pontryagin, BVPResult] | None, dict]:
+@dataclass
+class Rescue:
+    """What the fallback found: the direct solution, Pontryagin's coarse solve from it
+    ((transcription, result), or None where that failed) and the account (JSON-ready)."""
+
+    direct: DirectSolution
+    pontryagin: tuple[Pontryagin, BVPResult] | None
+    info: dict = field(default_factory=dict)
+
+
+def direct_rescue(problem: Problem, tol: float, max_nodes: int, say: Progress) -> Rescue:
     """Direct collocation of ``problem`` on 100 intervals at IPOPT tol 1e-8 (its limits as
     bounds), then the coarse Pontryagin solve from it (at the limits, by the sharpening walk,
-    where the problem has any): ((transcription solved, coarse result) or None, diagnostics)."""
+    where the problem has any)."""
     direct = direct_solution(problem, 100, 1e-8)
     say(f"  {direct.summary()}")
-    info = {"direct": direct.summary()}
+    rescue = Rescue(direct, None, {"direct": direct.summary()})
     if not direct.converged:
-        return None, info
+        return rescue
     if not problem.limited:
         canonical = Pontryagin(problem)
         result = warm_start(canonical, direct, tol, max_nodes)
-        info["result"] = result.describe()
-        return ((canonical, result) if result.success else None), info
+        rescue.info["result"] = result.describe()
+        rescue.pontryagin = (canonical, result) if result.success else None
+        return rescue
     rescued, more = start_at_limits(problem, direct, tol, max_nodes, say)
-    info.update(more)
-    return (rescued if rescued[1].success else None), info
+    rescue.info.update(more)
+    rescue.pontryagin = rescued if rescued[1].success else None
+    return rescue

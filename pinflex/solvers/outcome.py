@@ -5,13 +5,12 @@ failure, said as such (``converged = False``, the reason in the diagnostics and 
 from __future__ import annotations
 
 import time
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConvergenceWarning
+from ..methods import deadline
 from ..methods.guesses import initial_guess
 from ..methods.pontryagin import BVPResult, Pontryagin
 from ..ocp.problem import Problem
@@ -44,6 +43,8 @@ class Failure:
     LIMITS_DIVERGED = "limit_continuation_failed"
     LIMITS_SHORT = "limit_continuation_short"
     REFINEMENT = "refinement_failed"
+    NUMERICAL = "numerical_failure"
+    TIME_LIMIT = "time_limit"
 
 
 def finish(canonical: Pontryagin, coarse: BVPResult, run: Settings,
@@ -93,12 +94,12 @@ def failure(canonical: Pontryagin, result: BVPResult | str, diagnostics: dict, k
             reason: str) -> Solution:
     """The failed solve as a Solution: the last result (or, where there is none, the default
     guess) with ``converged = False``, the ``kind`` (:class:`Failure`) and ``reason`` in the
-    diagnostics, and a warning."""
+    diagnostics (:func:`pinflex.solve` warns of it, once, as it returns)."""
     detail = result if isinstance(result, str) else result.describe()
+    if deadline.remaining() <= 0.0:        # whatever stage it stopped, the clock stopped it
+        kind, reason = Failure.TIME_LIMIT, f"the time limit was reached ({reason})"
     diagnostics["failure"] = f"{reason}: {detail}"
     diagnostics["failure_kind"] = kind
-    warnings.warn(f"pinflex.solve did not converge: {reason}: {detail}", ConvergenceWarning,
-                  stacklevel=3)
     if isinstance(result, str):
         problem = canonical.problem
         t, y, p = initial_guess(problem)

@@ -24,11 +24,14 @@ A solve that does not converge returns a :class:`pinflex.Solution` with ``conver
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Callable
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import ConvergenceWarning, InputError
+from ..methods import deadline
+from ..methods.failures import STAGE_FAILURES
 from ..methods.pontryagin import BVPResult, Pontryagin, Relaxation, default_workers
 from ..ocp.problem import Problem
 from ..results.direct_solution import DirectSolution
@@ -43,6 +46,10 @@ from .seeds import branch_candidates, coarse_solves, direct_seed, seeds_every_br
 __all__ = ["solve"]
 
 Progress = Callable[[str], None]
+#: The default bound on a solve's wall time (s): the paper's cases take 2-15 s each, a sweep's
+#: point less; ten minutes is long enough for an arm many times the paper's, short enough that a
+#: problem that cannot be solved says so while its user still waits for the answer.
+TIME_LIMIT = 600.0
 #: A coarse solution: (the transcription it solves, its BVP result, its J).
 Coarse = tuple[Pontryagin, BVPResult, float]
 
@@ -51,7 +58,7 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
           coarse_tol: float = 1e-2, max_nodes: int = 50000, coarse_max_nodes: int = 1000,
           workers: int | None = None, progress: Progress | None = None,
           guess: Solution | DirectSolution | None = None, fallback: bool = True,
-          seed: str | None = None) -> Solution:
+          seed: str | None = None, time_limit: float | None = TIME_LIMIT) -> Solution:
     """Solve ``problem`` by Pontryagin's principle; see the module docstring for the strategy.
 
     ``guess``: a solution of a neighbouring problem on the same arm (other weights, say), or a
@@ -62,25 +69,45 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
     and start again from that. ``coarse_max_nodes`` bounds the coarse stage's mesh (a coarse
     solve that needs more is diverging). ``workers`` processes share the seeds and the
     evaluations on large meshes (default: the CPUs available, at most 4; 1 inside a pool of
-    your own).
+    your own). ``time_limit`` (s, None: none) bounds the whole solve: a stage still running
+    then stops, and the solve returns as failed (``failure_kind`` "time_limit") within about a
+    second of it.
     """
     seed = "direct" if seed is None else seed
-    _check_arguments(problem, tol, coarse_tol, workers, seed)
+    _check_arguments(problem, tol, coarse_tol, workers, seed, time_limit)
     run = Settings(tol, coarse_tol, max_nodes, coarse_max_nodes,
                    default_workers() if workers is None else workers,
                    progress or (lambda message: None), time.perf_counter())
+    diagnostics = {"branches": [], "tol": tol, "coarse_tol": coarse_tol, "time_limit": time_limit}
+    with deadline.time_limit(time_limit):
+        try:
+            solution = _strategy(problem, branches, guess, fallback, seed, run, diagnostics)
+        except STAGE_FAILURES as exc:
+            # arithmetic outside the stages' own solvers (a cost, a scale, a resampling) of an
+            # iterate gone wrong: the solve failed, it did not crash
+            diagnostics["seconds"] = time.perf_counter() - run.start
+            solution = failure(_free(problem), f"{type(exc).__name__}: {exc}", diagnostics,
+                               Failure.NUMERICAL, "a stage failed numerically")
+    if not solution.converged:
+        warnings.warn(f"pinflex.solve did not converge: {solution.diagnostics['failure']}",
+                      ConvergenceWarning, stacklevel=2)
+    return solution
+
+
+def _strategy(problem: Problem, branches: bool, guess: Solution | DirectSolution | None,
+              fallback: bool, seed: str, run: Settings, diagnostics: dict) -> Solution:
+    """The stages of the module docstring, in order."""
     limited = problem.limited
-    trials: list[dict] = []
+    trials: list[dict] = diagnostics["branches"]
     best = None
     if isinstance(guess, DirectSolution) and limited:
-        solved = _warm_start_at_limits(problem, guess, run, trials)
+        solved = _warm_start_at_limits(problem, guess, run, diagnostics)
         if solved is not None:
             return solved
     elif guess is not None or seed == "direct":
         best = _warm_start(problem, guess, branches, run, trials)
     if best is None:                 # the branch seeds only without a warm start, or after it
         best = _branch_seeds(problem, branches, run, trials)
-    diagnostics = {"branches": trials, "tol": tol, "coarse_tol": coarse_tol}
     if best is None:
         candidate, coarse = _free(problem), None
         kind, reason, failed = Failure.NO_BRANCH, "no branch converged at the coarse tolerance", \
@@ -91,20 +118,45 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
     if best is not None and limited:
         candidate, coarse, kind, reason, failed = _limits(problem, candidate, coarse, run,
                                                           diagnostics)
+    direct = None
     if reason and fallback:
         run.say(f"{reason}: falling back on direct collocation")
-        rescued, info = direct_rescue(problem, run.coarse_tol, run.coarse_max_nodes, run.say)
-        diagnostics["direct_fallback"] = {"reason": reason, "kind": kind, **info}
-        if rescued is not None:
-            (candidate, coarse), reason = rescued, ""
+        rescue = direct_rescue(problem, run.coarse_tol, run.coarse_max_nodes, run.say)
+        diagnostics["direct_fallback"] = {"reason": reason, "kind": kind, **rescue.info}
+        direct = rescue.direct
+        if rescue.pontryagin is not None:
+            (candidate, coarse), reason = rescue.pontryagin, ""
     if reason:
-        diagnostics["seconds"] = time.perf_counter() - run.start
-        return failure(candidate, failed, diagnostics, kind, reason)
-    return finish(candidate, coarse, run, diagnostics)
+        solved = None
+    else:
+        solved = finish(candidate, coarse, run, diagnostics)
+        if solved.converged:
+            return solved
+        kind, reason = solved.diagnostics["failure_kind"], solved.diagnostics["failure"]
+    if direct is not None and direct.converged:
+        return _direct_result(direct, kind, reason, run, diagnostics)
+    if solved is not None:
+        return solved
+    diagnostics["seconds"] = time.perf_counter() - run.start
+    return failure(candidate, failed, diagnostics, kind, reason)
+
+
+def _direct_result(direct: DirectSolution, kind: str, reason: str, run: Settings,
+                   diagnostics: dict) -> Solution:
+    """The direct fallback's converged solution, where Pontryagin's solve from it (or its
+    refinement) did not converge: a solution of the problem itself, labelled as direct, with
+    why Pontryagin's failed (``diagnostics["pontryagin_failure"]``, its kind beside)."""
+    diagnostics.pop("failure", None)
+    diagnostics.pop("failure_kind", None)
+    diagnostics["pontryagin_failure"] = {"kind": kind, "reason": reason}
+    diagnostics["seconds"] = time.perf_counter() - run.start
+    run.say(f"Pontryagin's solve did not converge ({reason}); the result is the direct "
+            f"fallback's: {direct.summary()}")
+    return Solution.from_direct(direct, diagnostics)
 
 
 def _check_arguments(problem: object, tol: float, coarse_tol: float, workers: object,
-                     seed: object) -> None:
+                     seed: object, time_limit: object) -> None:
     if not isinstance(problem, Problem):
         raise InputError(f"solve() takes a pinflex problem, got {type(problem).__name__}")
     Pontryagin(problem)       # refuses, before any seed is solved, what the principle cannot take
@@ -114,22 +166,26 @@ def _check_arguments(problem: object, tol: float, coarse_tol: float, workers: ob
         raise InputError(f"workers must be a positive integer, got {workers!r}")
     if seed not in ("branches", "direct"):
         raise InputError(f"seed must be 'branches' or 'direct', got {seed!r}")
+    if time_limit is not None and not (isinstance(time_limit, int | float | np.number)
+                                       and not isinstance(time_limit, bool) and time_limit > 0):
+        raise InputError(f"time_limit must be a positive number of seconds or None, got "
+                         f"{time_limit!r}")
 
 
 def _warm_start_at_limits(problem: Problem, guess: DirectSolution, run: Settings,
-                          trials: list[dict]) -> Solution | None:
+                          diagnostics: dict) -> Solution | None:
     """A direct solution already holds the limits: start at them, not from the free problem;
     the refined solution, or None when that fails."""
     (candidate, result), info = start_at_limits(problem, guess, run.coarse_tol,
                                                 run.coarse_max_nodes, run.say)
     final = result.y[:problem.arm.n_joints, -1]
-    trials.append({**trial_record(Stage.WARM_START_AT_LIMITS, problem.branch_label(), problem,
-                                  result.success, None, final, info["result"],
-                                  info["limit_continuation"]), **info})
+    diagnostics["branches"].append({
+        **trial_record(Stage.WARM_START_AT_LIMITS, problem.branch_label(), problem,
+                       result.success, None, final, info["result"], info["limit_continuation"]),
+        **info})
     if not result.success:
         return None
-    return finish(candidate, result, run, {"branches": trials, "tol": run.tol,
-                                           "coarse_tol": run.coarse_tol})
+    return finish(candidate, result, run, diagnostics)
 
 
 def _free(problem: Problem) -> Pontryagin:

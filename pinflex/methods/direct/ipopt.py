@@ -4,8 +4,12 @@ is not used."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from .. import deadline
+from ..failures import STAGE_FAILURES
 from .hermite_simpson import HermiteSimpson
 
 __all__ = ["run_ipopt"]
@@ -13,18 +17,26 @@ __all__ = ["run_ipopt"]
 
 def run_ipopt(nlp: HermiteSimpson, z0: np.ndarray, tol: float, max_iterations: int,
            verbose: bool) -> tuple[np.ndarray, np.ndarray, dict]:
-    """IPOPT on the NLP from z0 to ``tol``: (z, constraint multipliers, IPOPT's stats)."""
+    """IPOPT on the NLP from z0 to ``tol``: (z, constraint multipliers, IPOPT's stats).
+
+    IPOPT stops at the solve's time limit (:mod:`..deadline`; status
+    "Maximum_WallTime_Exceeded"). An evaluation that fails numerically (:data:`STAGE_FAILURES`)
+    gives IPOPT NaN, which it answers by a shorter step, or at the start by
+    "Invalid_Number_Detected"; the first such failure is in ``stats["evaluation_failure"]``.
+    """
     import casadi
 
     n, m = nlp.n_variables, nlp.n_constraints
+    failed: list[str] = []
     cost = _callback(casadi, "pinflex_cost", [n], 1, lambda z: nlp.objective(z[0]),
-                     (np.zeros(n, dtype=int), np.arange(n)), nlp.objective_gradient)
+                     (np.zeros(n, dtype=int), np.arange(n)), failed, nlp.objective_gradient)
     constraints = _callback(casadi, "pinflex_constraints", [n], m,
                             lambda z: nlp.constraints(z[0]),
-                            (nlp.jacobian_rows, nlp.jacobian_cols), nlp.constraint_jacobian)
+                            (nlp.jacobian_rows, nlp.jacobian_cols), failed,
+                            nlp.constraint_jacobian)
     hessian = _callback(casadi, "pinflex_lagrangian_hessian", [n, 0, 1, m], n,
                         lambda a: nlp.lagrangian_hessian(a[0], float(a[2][0]), a[3]),
-                        (nlp.hessian_rows, nlp.hessian_cols))
+                        (nlp.hessian_rows, nlp.hessian_cols), failed)
     z = casadi.MX.sym("z", n)
     options = {"hess_lag": hessian, "ipopt.tol": tol, "ipopt.max_iter": max_iterations,
                "ipopt.print_level": 5 if verbose else 0, "ipopt.sb": "yes",
@@ -36,22 +48,27 @@ def run_ipopt(nlp: HermiteSimpson, z0: np.ndarray, tol: float, max_iterations: i
                # J of the paper's cases spans 1e-3..30: scaled to order one at the guess, so
                # that IPOPT's Hessian regularisation is not large against the cost's curvature
                "ipopt.obj_scaling_factor": 1.0 / max(nlp.objective(z0), 1e-12)}
+    if math.isfinite(deadline.remaining()):
+        options["ipopt.max_wall_time"] = max(deadline.remaining(), 1e-3)
     solver = casadi.nlpsol("pinflex_direct", "ipopt", {"x": z, "f": cost(z),
                                                       "g": constraints(z)}, options)
     lower = np.where(np.isfinite(nlp.lower), nlp.lower, -casadi.inf)
     upper = np.where(np.isfinite(nlp.upper), nlp.upper, casadi.inf)
     result = solver(x0=np.clip(z0, nlp.lower, nlp.upper), lbx=lower, ubx=upper,
                     lbg=nlp.constraint_lower, ubg=nlp.constraint_upper)
-    return (np.asarray(result["x"]).ravel(), np.asarray(result["lam_g"]).ravel(),
-            solver.stats())
+    stats = solver.stats()
+    if failed:
+        stats["evaluation_failure"] = failed[0]
+    return np.asarray(result["x"]).ravel(), np.asarray(result["lam_g"]).ravel(), stats
 
 
 def _callback(casadi, name: str, sizes: list[int], n_out: int, function, pattern,
-              jacobian=None):
+              failed: list[str], jacobian=None):
     """A casadi Function of dense column inputs of ``sizes`` computed by ``function`` (numpy
     in, numpy out). Its output is sparse on ``pattern`` (rows, cols) when the output is a matrix
     (n_out columns then), or dense (n_out, 1) with ``jacobian`` giving the values of its
-    Jacobian on ``pattern``. casadi keeps no reference to the Python objects: the caller must
+    Jacobian on ``pattern``. An evaluation that fails numerically returns NaN and appends its
+    reason to ``failed``. casadi keeps no reference to the Python objects: the caller must
     hold the returned one while the solver lives."""
     rows, cols = pattern
     order = np.lexsort((rows, cols))                     # casadi's column-major order
@@ -79,7 +96,11 @@ def _callback(casadi, name: str, sizes: list[int], n_out: int, function, pattern
             return self.output
 
         def eval(self, arg):
-            values = np.atleast_1d(self.evaluate([np.asarray(a).ravel() for a in arg]))
+            try:
+                values = np.atleast_1d(self.evaluate([np.asarray(a).ravel() for a in arg]))
+            except STAGE_FAILURES as exc:
+                failed.append(f"{self.name()}: {type(exc).__name__}: {exc}")
+                values = np.full(self.output.nnz(), np.nan)
             if self.output is sparsity:
                 values = values[order]
             return [casadi.DM(self.output, values)]

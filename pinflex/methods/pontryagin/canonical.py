@@ -35,8 +35,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import solve_bvp
+from scipy.interpolate import make_interp_spline
 
 from ...errors import InputError
+from .. import deadline
+from ..failures import STAGE_FAILURES, IterateDiverged
 
 __all__ = ["BVPResult", "CanonicalProblem", "CanonicalSystem", "OptimalControlProblem",
            "default_workers", "rate_scale", "solve_canonical"]
@@ -182,7 +185,17 @@ class CanonicalSystem:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
+    @staticmethod
+    def _guard(y: np.ndarray) -> None:
+        """Stop solve_bvp (by an exception that :func:`solve_canonical` turns into a failed
+        result) at the solve's time limit, or at an iterate that left the finite numbers: from
+        there, Newton's method cannot come back, and the model would refuse it anyway."""
+        deadline.check()
+        if not np.all(np.isfinite(y)):
+            raise IterateDiverged("solve_bvp's iterate holds non-finite values")
+
     def fun(self, t: np.ndarray, y: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
+        self._guard(y)
         start = time.perf_counter()
         out = self._split("_rhs", y, _times(t, y))
         self.counts.rhs += 1
@@ -202,6 +215,7 @@ class CanonicalSystem:
         interpolation error of the Jacobian is of order (omega s h)^2 / 8 for the fastest mode
         omega: below 1e-2 for s = 4 on a mesh fine enough for tol 1e-6).
         """
+        self._guard(y)
         start = time.perf_counter()
         n, m = y.shape
         exact = self.problem.costate_jacobian
@@ -375,9 +389,14 @@ def solve_canonical(problem: CanonicalProblem, t: np.ndarray, y: np.ndarray,
     p = None if not problem.n_parameters else np.asarray(parameters, dtype=float)
     start = time.perf_counter()
     try:
-        sol = solve_bvp(system.fun, system.bc, t, np.asarray(y) / s, p=p, fun_jac=system.fun_jac,
-                        bc_jac=system.bc_jac, tol=tol, max_nodes=max_nodes,
-                        bc_tol=tol if bc_tol is None else bc_tol)
+        # overflow on the way to a diverging iterate is judged by _guard, not warned of
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            sol = solve_bvp(system.fun, system.bc, t, np.asarray(y) / s, p=p,
+                            fun_jac=system.fun_jac, bc_jac=system.bc_jac, tol=tol,
+                            max_nodes=max_nodes, bc_tol=tol if bc_tol is None else bc_tol)
+    except STAGE_FAILURES as exc:
+        return _stopped(system, t, np.asarray(y, dtype=float), parameters, tol,
+                        time.perf_counter() - start, exc)
     finally:
         system.close()
     seconds = time.perf_counter() - start
@@ -393,6 +412,29 @@ def solve_canonical(problem: CanonicalProblem, t: np.ndarray, y: np.ndarray,
         max_residual_time=float(0.5 * (sol.x[worst] + sol.x[worst + 1])) if sol.x.size > 1 else 0.0,
         bc_residual=float(np.max(np.abs(bc_value))), tol=tol, seconds=seconds,
         counts=system.counts, residuals=residuals)
+
+
+#: Statuses beyond solve_bvp's own 0-3, for stages that pinflex stopped.
+STATUS_NUMERICAL_FAILURE = 4
+STATUS_TIME_LIMIT = 5
+
+
+def _stopped(system: CanonicalSystem, t: np.ndarray, y: np.ndarray,
+             parameters: np.ndarray | None, tol: float, seconds: float,
+             exc: Exception) -> BVPResult:
+    """The failed result of a solve stopped by ``exc`` (one of :data:`STAGE_FAILURES`): the
+    guess it started from, its status and the reason."""
+    if isinstance(exc, deadline.TimeLimitReached):
+        status, message = STATUS_TIME_LIMIT, "stopped at the solve's time limit"
+    else:
+        status, message = (STATUS_NUMERICAL_FAILURE,
+                           f"numerical failure ({type(exc).__name__}: {exc})")
+    params = np.zeros(0) if parameters is None else np.asarray(parameters, dtype=float)
+    return BVPResult(success=False, status=status, message=message, t=np.asarray(t, dtype=float),
+                     y=y, parameters=params, interpolant=make_interp_spline(t, y, k=1, axis=1),
+                     niter=0, n_nodes=int(np.size(t)), max_residual=float("inf"),
+                     max_residual_time=0.0, bc_residual=float("inf"), tol=tol, seconds=seconds,
+                     counts=system.counts)
 
 
 def rate_scale(problem: CanonicalProblem, t: np.ndarray, y: np.ndarray,
