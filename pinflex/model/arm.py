@@ -29,7 +29,6 @@ import os
 import tempfile
 from contextlib import contextmanager
 from dataclasses import dataclass, fields
-from numbers import Integral, Real
 from pathlib import Path
 
 import numpy as np
@@ -37,8 +36,10 @@ import pinocchio as pin
 from lxml import etree
 
 from ..errors import InputError, ModelError
-from .beam import AX, AY, EulerBernoulliBeam
+from .beam import AX, AY, MAX_MODES, EulerBernoulliBeam, modes_beyond_precision
+from .checks import count, non_negative, real_array
 from .description import FlexibleLinkDescription, parse_urdf_file, read_flexible_link
+from .urdf_checks import check_rigid_part
 
 __all__ = [
     "MODELS_DIR",
@@ -70,9 +71,11 @@ MODELS_DIR = _models_dir()
 
 
 class ArmData:
-    """Per-evaluation buffers of a :class:`FlexibleArm` (Pinocchio's Data and the external forces)."""
+    """Per-evaluation buffers of a :class:`FlexibleArm` (Pinocchio's Data and the external
+    forces); ``arm`` the arm that made them, the only one that may use them."""
 
     def __init__(self, arm: FlexibleArm) -> None:
+        self.arm = arm
         self.pin = arm.model.createData()
         self.fext = pin.StdVec_Force()
         for _ in range(arm.model.njoints):
@@ -165,13 +168,10 @@ class FlexibleArm:
         """
         if not isinstance(path, str | os.PathLike):
             raise InputError(f"path must be a file path, got {path!r}")
-        if n_modes is not None and (isinstance(n_modes, bool) or not isinstance(n_modes, Integral)
-                                    or n_modes < 1):
-            raise InputError(f"n_modes must be an integer >= 1, got {n_modes!r}")
-        if damping_ratio is not None and (isinstance(damping_ratio, bool)
-                                          or not isinstance(damping_ratio, Real)
-                                          or not damping_ratio >= 0.0):
-            raise InputError(f"damping_ratio must be a number >= 0, got {damping_ratio!r}")
+        if n_modes is not None and count(n_modes, "n_modes") > MAX_MODES:
+            raise InputError(modes_beyond_precision(n_modes))
+        if damping_ratio is not None:
+            damping_ratio = non_negative(damping_ratio, "damping_ratio")
         if gravity is not None:
             try:
                 g = np.asarray(gravity, dtype=float)
@@ -183,6 +183,7 @@ class FlexibleArm:
         tree = parse_urdf_file(path)
         root = tree.getroot()
         description = read_flexible_link(root, source=str(path))
+        check_rigid_part(root, str(path))
         beam = description.beam(n_modes=n_modes, damping_ratio=damping_ratio)
         _continuous_as_revolute(root)
         with _captured_stderr() as messages:
@@ -212,14 +213,14 @@ class FlexibleArm:
     def rigid_tip(self, theta: np.ndarray, data: ArmData | None = None) -> np.ndarray:
         """sigma(theta): the undeformed link N's end in the base XY plane, (2,) m."""
         theta = self._vector(theta, self.n_joints, "theta")
-        d = (data or self._data).pin
+        d = self._buffers(data).pin
         pin.forwardKinematics(self.model, d, theta)
         return pin.updateFramePlacement(self.model, d, self.tip_frame).translation[:2].copy()
 
     def elastic_tip(self, q: np.ndarray, data: ArmData | None = None) -> np.ndarray:
         """p_N + R_N (L_N, delta): the deformed tip in the base XY plane, (2,) m."""
         q = self._vector(q, self.nq, "q")
-        d = (data or self._data).pin
+        d = self._buffers(data).pin
         pin.forwardKinematics(self.model, d, q[: self.n_joints])
         tip = pin.updateFramePlacement(self.model, d, self.tip_frame)
         return (tip.translation + tip.rotation[:, 1] * np.sum(q[self.n_joints:]))[:2].copy()
@@ -233,7 +234,7 @@ class FlexibleArm:
         about z; d p_e / d phi_j = R_N e_y (psi_j(L_N) = 1).
         """
         q = self._matrix(q, self.nq, "q")
-        d = (data or self._data).pin
+        d = self._buffers(data).pin
         m, nj = len(q), self.n_joints
         theta, delta = q[:, :nj], q[:, nj:].sum(axis=1)
         origin, rotation = np.empty((m, 3)), np.empty((m, 3, 3))
@@ -266,7 +267,9 @@ class FlexibleArm:
         the classical acceleration adds omega x v there, and the rotation R(alpha) to the base,
         alpha the frame's angle about z, adds dR/dalpha x (d alpha / d theta) to each derivative.
         """
-        raw = self._local_frame_motion(data or self._data, self.tip_frame, theta, dtheta,
+        theta, dtheta, ddtheta = self._batch(self.n_joints, theta=theta, dtheta=dtheta,
+                                             ddtheta=ddtheta)
+        raw = self._local_frame_motion(self._buffers(data), self.tip_frame, theta, dtheta,
                                        ddtheta, derivatives, jacobian=True, placement=True)
         origin, rotation, velocity, acceleration = (raw.origin, raw.rotation, raw.velocity,
                                                     raw.acceleration)
@@ -301,7 +304,7 @@ class FlexibleArm:
     def tip_jacobian(self, theta: np.ndarray, data: ArmData | None = None) -> np.ndarray:
         """zeta = d sigma / d theta, (2, N)."""
         theta = self._vector(theta, self.n_joints, "theta")
-        d = (data or self._data).pin
+        d = self._buffers(data).pin
         jacobian = pin.computeFrameJacobian(self.model, d, theta, self.tip_frame,
                                             pin.LOCAL_WORLD_ALIGNED)
         return _columns(jacobian, self.n_joints)[:2].copy()
@@ -315,7 +318,7 @@ class FlexibleArm:
         :meth:`EulerBernoulliBeam.frame_inertia`.
         """
         q = self._vector(q, self.nq, "q")
-        d = (data or self._data).pin
+        d = self._buffers(data).pin
         nj = self.n_joints
         theta, phi = q[:nj], q[nj:]
         mass = np.empty((self.nq, self.nq))
@@ -337,14 +340,14 @@ class FlexibleArm:
         q = self._vector(q, self.nq, "q")
         dq = self._vector(dq, self.nq, "dq")
         ddq = self._vector(ddq, self.nq, "ddq")
-        return self._inverse_dynamics(data or self._data, q, dq, ddq)
+        return self._inverse_dynamics(self._buffers(data), q, dq, ddq)
 
     def nonlinear_effects(self, q: np.ndarray, dq: np.ndarray,
                           data: ArmData | None = None) -> np.ndarray:
         """h(q, dq) = C(q, dq) dq + K phi + D dphi + g(q), (n,)."""
         q = self._vector(q, self.nq, "q")
         dq = self._vector(dq, self.nq, "dq")
-        return self._inverse_dynamics(data or self._data, q, dq, self._zero_q)
+        return self._inverse_dynamics(self._buffers(data), q, dq, self._zero_q)
 
     def forward_dynamics(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray,
                          data: ArmData | None = None) -> np.ndarray:
@@ -360,7 +363,7 @@ class FlexibleArm:
         q = self._vector(q, self.nq, "q")
         dq = self._vector(dq, self.nq, "dq")
         nj = self.n_joints
-        d = (data or self._data).pin
+        d = self._buffers(data).pin
         theta, dtheta, phi, dphi = q[:nj], dq[:nj], q[nj:], dq[nj:]
         kinetic = pin.computeKineticEnergy(self.model, d, theta, dtheta)
         potential = pin.computePotentialEnergy(self.model, d, theta)
@@ -380,7 +383,7 @@ class FlexibleArm:
         """
         x = self._vector(x, self.nx, "x")
         u = self._vector(u, self.n_joints, "u")
-        data = data or self._data
+        data = self._buffers(data)
         theta, phi, dtheta, dphi = self._split_state(x)
         motion = self._frame_motion(data, theta, dtheta, u)
         ddphi = self.beam.modal_acceleration(motion, phi, dphi)
@@ -399,7 +402,7 @@ class FlexibleArm:
         """
         x = self._vector(x, self.nx, "x")
         u = self._vector(u, self.n_joints, "u")
-        batch = self._derivatives(data or self._data, x[None], u[None])
+        batch = self._derivatives(self._buffers(data), x[None], u[None])
         return AccelerationControlDerivatives(*(getattr(batch, f.name)[0] for f in fields(batch)))
 
     def acceleration_control_derivatives_batch(self, x: np.ndarray, u: np.ndarray,
@@ -410,11 +413,9 @@ class FlexibleArm:
         The fields carry a leading axis of length m: ddphi (m, M), tau (m, N), ddphi_dx
         (m, M, 2n), ddphi_du (m, M, N), tau_dx (m, N, 2n), tau_du (m, N, N).
         """
-        x = self._matrix(x, self.nx, "x")
-        u = self._matrix(u, self.n_joints, "u")
-        if len(u) != len(x):
-            raise InputError(f"x has {len(x)} states but u has {len(u)} rows")
-        return self._derivatives(data or self._data, x, u)
+        x = self._batch(self.nx, x=x)
+        u = self._batch(self.n_joints, ("x", len(x)), u=u)
+        return self._derivatives(self._buffers(data), x, u)
 
     def _derivatives(self, data: ArmData, x: np.ndarray, u: np.ndarray
                      ) -> AccelerationControlDerivatives:
@@ -461,11 +462,9 @@ class FlexibleArm:
         Pinocchio runs state by state (two passes, kinematics then RNEA); the beam's terms run
         over the whole batch at once.
         """
-        x = self._matrix(x, self.nx, "x")
-        u = self._matrix(u, self.n_joints, "u")
-        if len(u) != len(x):
-            raise InputError(f"x has {len(x)} states but u has {len(u)} rows")
-        data = data or self._data
+        x = self._batch(self.nx, x=x)
+        u = self._batch(self.n_joints, ("x", len(x)), u=u)
+        data = self._buffers(data)
         nj, nq = self.n_joints, self.nq
         theta, phi, dtheta, dphi = x[:, :nj], x[:, nj:nq], x[:, nq:nq + nj], x[:, nq + nj:]
         motion = self._kinematics_batch(data, theta, dtheta, u)
@@ -482,7 +481,7 @@ class FlexibleArm:
         block. Cheaper than the derivatives when only the dependence on u is needed.
         """
         x = self._matrix(x, self.nx, "x")
-        data = data or self._data
+        data = self._buffers(data)
         model, d = self.model, data.pin
         m, nj, nq = len(x), self.n_joints, self.nq
         theta, phi, dtheta, dphi = x[:, :nj], x[:, nj:nq], x[:, nq:nq + nj], x[:, nq + nj:]
@@ -646,8 +645,19 @@ class FlexibleArm:
         force.angular = np.array([0.0, 0.0, -wrench[2]])
         return pin.rnea(self.model, data.pin, theta, dtheta, ddtheta, data.fext).copy()
 
+    def _buffers(self, data: object) -> ArmData:
+        """``data``, buffers of this arm's own (refused if another arm made them), or the arm's."""
+        if data is None:
+            return self._data
+        if not isinstance(data, ArmData) or data.arm is not self:
+            made = (f"buffers of another arm ({data.arm!r})" if isinstance(data, ArmData)
+                    else repr(data))
+            raise InputError(f"data must be an ArmData of this arm ({self!r}, from its "
+                             f"create_data()), got {made}")
+        return data
+
     def _vector(self, value: object, size: int, name: str) -> np.ndarray:
-        array = _float_array(value, name)
+        array = real_array(value, name)
         if array.shape != (size,):
             raise InputError(f"{name} must have shape ({size},) for this arm "
                              f"({self.n_joints} joints, {self.n_modes} modes), got "
@@ -656,10 +666,28 @@ class FlexibleArm:
             raise InputError(f"{name} contains non-finite values: {array}")
         return array
 
+    def _batch(self, columns: int, reference: tuple[str, int] | None = None,
+               **arrays: object) -> np.ndarray | tuple[np.ndarray, ...]:
+        """The named arrays checked as batches of one shape (m, ``columns``): a single array,
+        or a tuple of them. ``reference`` (name, m): the batch they belong to (by default the
+        first of them)."""
+        checked = []
+        for name, value in arrays.items():
+            array = self._matrix(value, columns, name)
+            reference = reference or (name, len(array))
+            if len(array) != reference[1]:
+                raise InputError(f"{reference[0]} has {reference[1]} states but {name} has "
+                                 f"{len(array)} rows")
+            checked.append(array)
+        return checked[0] if len(checked) == 1 else tuple(checked)
+
     def _matrix(self, value: object, columns: int, name: str) -> np.ndarray:
-        array = _float_array(value, name)
+        array = real_array(value, name)
         if array.ndim != 2 or array.shape[1] != columns:
-            raise InputError(f"{name} must have shape (m, {columns}), got shape {array.shape}")
+            single = (f" (one state is a batch of one: {name}[None])"
+                      if array.shape == (columns,) else "")
+            raise InputError(f"{name} must have shape (m, {columns}), got shape "
+                             f"{array.shape}{single}")
         if not np.all(np.isfinite(array)):
             raise InputError(f"{name} contains non-finite values")
         return array
@@ -672,18 +700,6 @@ class FlexibleArm:
 def _perpendicular(vector: np.ndarray) -> np.ndarray:
     """e_z x v for planar vectors v (..., 2, ...) with the components on axis 1: (-v_y, v_x)."""
     return np.stack([-vector[:, 1], vector[:, 0]], axis=1)
-
-
-def _float_array(value: object, name: str) -> np.ndarray:
-    if isinstance(value, np.ndarray) and value.dtype.kind == "f":
-        return value                                  # the common case, kept cheap
-    try:
-        array = np.asarray(value)
-        if array.dtype.kind != "c":
-            return array.astype(float, copy=False)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be an array of numbers, got {value!r}") from None
-    raise InputError(f"{name} must be real, got a complex array")
 
 
 # ---------------------------------------------------------------------------------------------

@@ -20,6 +20,7 @@ Everything here is a constant of the beam, computed once when the beam is built
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,7 +29,12 @@ from scipy.optimize import brentq
 
 from ..errors import ModelError
 
-__all__ = ["EulerBernoulliBeam"]
+__all__ = ["MAX_MODES", "EulerBernoulliBeam"]
+
+#: The most modes whose roots double precision resolves here. :func:`_eigenvalues` scans the
+#: frequency equation, which divides by cosh(s), on s in [0, (M + 1) pi]; cosh(s) ~ e^s / 2 is
+#: finite up to s = ln(2 * DBL_MAX) = 710.48, so (M + 1) pi must stay below it: M <= 225.
+MAX_MODES = math.floor((math.log(sys.float_info.max) + math.log(2.0)) / math.pi) - 1
 
 
 def _frequency_function(s: float, mu: float) -> float:
@@ -293,6 +299,8 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         if isinstance(self.n_modes, bool) or not isinstance(self.n_modes, (int, np.integer)) \
                 or self.n_modes < 1:
             raise ModelError(f"n_modes must be an integer >= 1, got {self.n_modes!r}")
+        if self.n_modes > MAX_MODES:
+            raise ModelError(modes_beyond_precision(self.n_modes))
         if not (np.isfinite(self.damping_ratio) and self.damping_ratio >= 0.0):
             raise ModelError(f"damping_ratio must be >= 0, got {self.damping_ratio!r}")
 
@@ -378,6 +386,14 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         Tends to L^3 / (3 EI) from below as modes are added.
         """
         return float(np.sum(1.0 / np.diag(self.stiffness)))
+
+
+def modes_beyond_precision(n_modes: int) -> str:
+    """Why ``n_modes`` > :data:`MAX_MODES` is refused, for the message of whoever refuses it."""
+    return (f"n_modes = {n_modes} is more than double precision resolves: the frequency "
+            f"equation of mode {n_modes} needs cosh(s) up to s = {(n_modes + 1) * math.pi:.1f}, "
+            f"beyond the largest double (cosh overflows above s = 710.5); at most {MAX_MODES} "
+            "modes")
 
 
 def _require_positive(name: str, value: float) -> None:

@@ -36,7 +36,7 @@ import yourdfpy
 from lxml import etree
 
 from ..errors import ModelError
-from .beam import EulerBernoulliBeam
+from .beam import MAX_MODES, EulerBernoulliBeam, modes_beyond_precision
 
 __all__ = [
     "DEFAULT_GRAVITY",
@@ -401,6 +401,8 @@ def read_flexible_link(root: etree._Element, source: str = "URDF") -> FlexibleLi
     n_modes = _int_attribute(flexible, "modes", where, default=2)
     if n_modes < 1:
         raise ModelError(f"{where}: modes must be an integer >= 1, got {n_modes}")
+    if n_modes > MAX_MODES:
+        raise ModelError(f"{where}: modes: {modes_beyond_precision(n_modes)}")
     damping_ratio = _float_attribute(flexible, "damping_ratio", where, default=0.0)
     if damping_ratio < 0.0:
         raise ModelError(f"{where}: damping_ratio must be >= 0, got {damping_ratio:g}")

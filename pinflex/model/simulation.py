@@ -10,10 +10,13 @@ from scipy.integrate import solve_ivp
 
 from ..errors import InputError, PinflexError
 from .arm import FlexibleArm
+from .checks import callable_or_none, count, positive, real_array
 
 __all__ = ["Simulation", "simulate"]
 
 TorqueLaw = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+#: solve_ivp's integrators by name.
+METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
 @dataclass(frozen=True)
@@ -54,30 +57,36 @@ def simulate(arm: FlexibleArm, q0: np.ndarray, dq0: np.ndarray, duration: float,
     The result is sampled at ``n_samples`` uniform times (dense output of ``solve_ivp``).
     Raises :class:`PinflexError` when the integrator fails.
     """
+    if not isinstance(arm, FlexibleArm):
+        raise InputError(f"arm must be a FlexibleArm, got {type(arm).__name__}")
     q0 = arm._vector(q0, arm.nq, "q0")
     dq0 = arm._vector(dq0, arm.nq, "dq0")
-    if not (np.isfinite(duration) and duration > 0.0):
-        raise InputError(f"duration must be a positive number of seconds, got {duration!r}")
-    if n_samples < 2:
-        raise InputError(f"n_samples must be >= 2, got {n_samples!r}")
+    duration = positive(duration, "duration", "s")
+    n_samples = count(n_samples, "n_samples", 2)
+    rtol, atol = positive(rtol, "rtol"), positive(atol, "atol")
+    if not (isinstance(method, str) and method in METHODS):
+        raise InputError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    callable_or_none(torque, "torque", "(t, q, dq) -> tau")
     zero = np.zeros(arm.n_joints)
     law = torque if torque is not None else (lambda t, q, dq: zero)
     data = arm.create_data()
     n = arm.nq
 
     def torque_at(t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        tau = np.asarray(law(t, q, dq), dtype=float)
+        tau = real_array(law(t, q, dq), f"the torque law's value at t = {t:.6g} s")
         if tau.shape != (arm.n_joints,):
-            raise InputError(f"the torque law returned shape {tau.shape}, expected "
-                             f"({arm.n_joints},)")
+            raise InputError(f"the torque law returned shape {tau.shape} at t = {t:.6g} s, "
+                             f"expected ({arm.n_joints},)")
+        if not np.isfinite(tau).all():
+            raise InputError(f"the torque law returned non-finite torques {tau} at t = {t:.6g} s")
         return tau
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         q, dq = y[:n], y[n:]
         return np.concatenate([dq, arm.forward_dynamics(q, dq, torque_at(t, q, dq), data)])
 
-    t = np.linspace(0.0, float(duration), int(n_samples))
-    result = solve_ivp(rhs, (0.0, float(duration)), np.concatenate([q0, dq0]), method=method,
+    t = np.linspace(0.0, duration, n_samples)
+    result = solve_ivp(rhs, (0.0, duration), np.concatenate([q0, dq0]), method=method,
                        t_eval=t, rtol=rtol, atol=atol)
     if not result.success:
         raise PinflexError(f"simulation failed at t = {result.t[-1]:.4g} s: {result.message}")
