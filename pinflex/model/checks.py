@@ -31,9 +31,10 @@ def number(value: object, name: str, expected: str = "a finite number") -> float
     return float(value)
 
 
-def positive(value: object, name: str, unit: str = "") -> float:
-    """``value`` > 0 as a float; ``unit`` names it in the message (e.g. 's')."""
-    expected = "a positive number" + (f" ({unit})" if unit else "")
+def positive(value: object, name: str, unit: str = "", what: str = "number") -> float:
+    """``value`` > 0 as a float; ``what`` and ``unit`` name it in the message ('distance',
+    'm')."""
+    expected = f"a positive {what}" + (f" ({unit})" if unit else "")
     value_ = number(value, name, expected)
     if value_ <= 0.0:
         raise InputError(f"{name} must be {expected}, got {value!r}")

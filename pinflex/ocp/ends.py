@@ -33,6 +33,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.arm import ArmData, FlexibleArm
+from ..model.checks import number
 from .kinematics import inverse_kinematics
 
 __all__ = ["End", "JointEnd", "Joints", "PathEnd", "Pose", "Tip", "TipEnd", "resolve_end"]
@@ -44,6 +45,11 @@ class Tip:
 
     x: float
     y: float
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y"):
+            object.__setattr__(self, name, number(getattr(self, name), f"Tip {name}",
+                                                  "a finite number (m)"))
 
     @property
     def position(self) -> np.ndarray:
@@ -59,7 +65,9 @@ class Joints:
     def __init__(self, *angles: float) -> None:
         if len(angles) == 1 and np.ndim(angles[0]) == 1:
             angles = tuple(angles[0])
-        object.__setattr__(self, "angles", tuple(float(a) for a in angles))
+        object.__setattr__(self, "angles", tuple(
+            number(a, f"Joints angle {i}", "a finite number (rad)")
+            for i, a in enumerate(angles, start=1)))
 
 
 class Pose(enum.Enum):

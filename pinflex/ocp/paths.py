@@ -23,6 +23,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from ..errors import InputError
+from ..model.checks import number, positive
 
 __all__ = [
     "CircularArc",
@@ -91,9 +92,7 @@ class TipPath(ABC):
 
 
 def _positive_duration(duration: float) -> float:
-    if not (isinstance(duration, int | float) and np.isfinite(duration) and duration > 0):
-        raise InputError(f"path duration must be a positive number of seconds, got {duration!r}")
-    return float(duration)
+    return positive(duration, "path duration", "s")
 
 
 def _point(value: object, name: str) -> np.ndarray:
@@ -117,11 +116,9 @@ class CircularArc(TipPath):
     def __init__(self, centre: tuple[float, float], radius: float, start_angle: float,
                  end_angle: float, duration: float) -> None:
         self.centre = _point(centre, "arc centre")
-        if not (isinstance(radius, int | float) and np.isfinite(radius) and radius > 0):
-            raise InputError(f"arc radius must be a positive length in m, got {radius!r}")
+        positive(radius, "arc radius", "m", "length")
         for name, angle in (("start_angle", start_angle), ("end_angle", end_angle)):
-            if not (isinstance(angle, int | float) and np.isfinite(angle)):
-                raise InputError(f"arc {name} must be a finite angle in rad, got {angle!r}")
+            number(angle, f"arc {name}", "a finite angle in rad")
         if start_angle == end_angle:
             raise InputError("arc start_angle and end_angle are equal: the path does not move")
         self.radius = float(radius)

@@ -28,6 +28,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.arm import ArmData, FlexibleArm
+from ..model.checks import positive
 from .constraints import Constraints, JointLimit, SpeedLimit, TorqueLimit, limit_vector
 from .costs import CostSum, CostTerm
 from .ends import End
@@ -54,8 +55,7 @@ class Problem:
                  constraints: Constraints | None = None) -> None:
         if not isinstance(arm, FlexibleArm):
             raise InputError(f"arm must be a FlexibleArm, got {type(arm).__name__}")
-        if not (isinstance(duration, int | float) and np.isfinite(duration) and duration > 0):
-            raise InputError(f"duration must be a positive number of seconds, got {duration!r}")
+        duration = positive(duration, "duration", "s")
         for name, end in (("start", start), ("goal", goal)):
             if not isinstance(end, End):
                 raise InputError(f"{name} must be a resolved end (pinflex.ocp.ends), got "

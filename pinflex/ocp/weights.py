@@ -10,9 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import ClassVar
 
-import numpy as np
-
 from ..errors import InputError
+from ..model.checks import non_negative
 
 __all__ = ["PathWeights", "Weights", "check_weights"]
 
@@ -61,11 +60,10 @@ class PathWeights(_TermWeights):
 
 
 def check_weights(weights: object) -> None:
-    """Every weight of a weights dataclass finite and >= 0, and w_tau > 0."""
+    """Every weight of a weights dataclass finite and >= 0 (stored as a float), and w_tau > 0."""
     for f in fields(weights):
-        value = getattr(weights, f.name)
-        if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0.0):
-            raise InputError(f"weight {f.name} must be a finite number >= 0, got {value!r}")
+        object.__setattr__(weights, f.name, non_negative(getattr(weights, f.name),
+                                                         f"weight {f.name}"))
     if weights.w_tau <= 0.0:
         raise InputError("w_tau must be > 0: it keeps the Hamiltonian strictly convex in the "
                          "control")

@@ -9,6 +9,8 @@ the problem itself, so a loaded solution is the same object as the one that was 
 from __future__ import annotations
 
 import json
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -180,24 +182,108 @@ class Solution(TrajectoryMeasures):
 
 
 def load_solution(path: str | Path) -> Solution:
-    """Read a solution written by :meth:`Solution.save` (the problem is rebuilt from the JSON)."""
+    """Read a solution written by :meth:`Solution.save` (the problem is rebuilt from the JSON).
+
+    A file that is missing, truncated or not what :meth:`Solution.save` writes (arrays of
+    inconsistent shapes, times that do not increase, non-finite values in a converged solution)
+    is an :class:`~pinflex.errors.InputError` naming the file and the defect."""
     path = Path(path).with_suffix(".npz")
     meta_path = path.with_suffix(".json")
     if not path.is_file() or not meta_path.is_file():
         raise InputError(f"no saved solution at {path} (needs {path.name} and {meta_path.name})")
+    meta = _read_meta(meta_path)
+    arrays = _read_arrays(path)
     try:
-        meta = json.loads(meta_path.read_text())
-        arrays = np.load(path)
-    except (ValueError, OSError) as exc:
-        raise PinflexError(f"cannot read the solution {path}: {exc}") from None
-    if meta.get("format") not in (1, FORMAT_VERSION):
-        raise PinflexError(f"{meta_path}: unknown format {meta.get('format')!r}")
-    problem = problem_from_dict(meta["problem"])
-    relaxation = meta.get("relaxation")
+        problem = problem_from_dict(meta["problem"])
+        relaxation = meta.get("relaxation")
+        relaxation = None if relaxation is None else Relaxation.from_dict(relaxation)
+    except PinflexError as exc:
+        raise InputError(f"{meta_path}: its problem cannot be rebuilt: {exc}") from None
+    except (AttributeError, KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"{meta_path}: its problem or relaxation is incomplete or malformed "
+                         f"({type(exc).__name__}: {exc})") from None
+    _check_arrays(arrays, problem, meta["converged"], path)
+    branch, diagnostics = meta.get("branch", ""), meta.get("diagnostics", {})
+    if not (isinstance(branch, str) and isinstance(diagnostics, dict)):
+        raise InputError(f"{meta_path}: 'branch' must be a string and 'diagnostics' a mapping")
     return Solution(problem, arrays["t"], arrays["x"], arrays["costate"], arrays["parameters"],
-                    converged=bool(meta["converged"]), branch=meta.get("branch", ""),
-                    diagnostics=meta.get("diagnostics", {}),
-                    relaxation=None if relaxation is None else Relaxation.from_dict(relaxation))
+                    converged=meta["converged"], branch=branch, diagnostics=diagnostics,
+                    relaxation=relaxation)
+
+
+#: The arrays a solution file must hold (the others are recomputed on loading).
+_SAVED_ARRAYS = ("t", "x", "costate", "parameters")
+
+
+def _read_meta(meta_path: Path) -> dict:
+    """The JSON beside a solution's arrays: a mapping of a known format, with a problem and a
+    converged flag."""
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise InputError(f"{meta_path} is not a readable solution description (JSON): "
+                         f"{exc}") from None
+    if not isinstance(meta, dict):
+        raise InputError(f"{meta_path}: a solution description is a JSON object, got "
+                         f"{type(meta).__name__}")
+    if meta.get("format") not in (1, FORMAT_VERSION):
+        raise InputError(f"{meta_path}: unknown format {meta.get('format')!r}")
+    missing = [key for key in ("problem", "converged") if key not in meta]
+    if missing:
+        raise InputError(f"{meta_path}: missing {', '.join(missing)}")
+    if not isinstance(meta["converged"], bool):
+        raise InputError(f"{meta_path}: 'converged' must be true or false, got "
+                         f"{meta['converged']!r}")
+    return meta
+
+
+def _read_arrays(path: Path) -> dict[str, np.ndarray]:
+    """The saved arrays of a .npz, read at once (a truncated archive fails here, named)."""
+    if not zipfile.is_zipfile(path):
+        raise InputError(f"{path} is not a solution archive (.npz): not a zip file (truncated, "
+                         "or another kind of file)")
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {name: archive[name] for name in _SAVED_ARRAYS if name in archive.files}
+    except (OSError, EOFError, ValueError, zipfile.BadZipFile, zlib.error) as exc:
+        # zipfile, zlib and numpy each fail on a damaged archive in their own way
+        raise InputError(f"{path} is not a readable solution archive (.npz): "
+                         f"{type(exc).__name__}: {exc}") from None
+    missing = [name for name in _SAVED_ARRAYS if name not in arrays]
+    if missing:
+        raise InputError(f"{path}: the archive lacks the arrays {', '.join(missing)}")
+    for name, array in arrays.items():
+        if array.dtype.kind not in "iuf":
+            raise InputError(f"{path}: array {name} holds {array.dtype}, not numbers")
+    return {name: array.astype(float) for name, array in arrays.items()}
+
+
+def _check_arrays(arrays: dict[str, np.ndarray], problem: Problem, converged: bool,
+                  path: Path) -> None:
+    """Shapes t (n_t,), x and costate (n_t, 2n), parameters (n_p,) of ``problem``; t finite and
+    strictly increasing; a converged solution finite throughout, from t = 0 to the duration."""
+    t = arrays["t"]
+    if t.ndim != 1 or t.size < 2:
+        raise InputError(f"{path}: t must be a 1-D array of at least 2 times, got shape {t.shape}")
+    expected = {"x": (t.size, problem.n_state), "costate": (t.size, problem.n_state),
+                "parameters": (problem.n_parameters,)}
+    for name, shape in expected.items():
+        if arrays[name].shape != shape:
+            raise InputError(f"{path}: {name} has shape {arrays[name].shape}, but the problem and "
+                             f"t give {shape}")
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0.0):
+        raise InputError(f"{path}: t is not finite and strictly increasing (it runs from "
+                         f"{t[0]:g} to {t[-1]:g} s)")
+    if not converged:
+        return
+    for name in _SAVED_ARRAYS:
+        if not np.all(np.isfinite(arrays[name])):
+            raise InputError(f"{path}: {name} has non-finite values, which a converged solution "
+                             "cannot have")
+    span = 1e-9 * problem.duration
+    if abs(t[0]) > span or abs(t[-1] - problem.duration) > span:
+        raise InputError(f"{path}: t runs from {t[0]:g} to {t[-1]:g} s, but a converged solution "
+                         f"spans the problem's [0, {problem.duration:g}] s")
 
 
 def json_value(value: object) -> object:

@@ -12,6 +12,7 @@ from ..errors import ConvergenceWarning, InputError
 from ..methods.direct import HermiteSimpson, run_ipopt
 from ..ocp.problem import Problem
 from ..results.direct_solution import DirectSolution
+from .arguments import direct_keywords
 
 __all__ = ["solve_direct"]
 
@@ -29,6 +30,8 @@ def solve_direct(problem: Problem, mesh: int | np.ndarray = 100, tol: float = 1e
     ``converged = False``, warns with :class:`pinflex.ConvergenceWarning`, and says why in
     ``diagnostics``.
     """
+    mesh, tol, max_iterations, tracking_limit = direct_keywords(mesh, tol, max_iterations,
+                                                                tracking_limit, verbose)
     if not (0.0 < tol < 1.0):
         raise InputError(f"tol must lie in (0, 1), got {tol!r}")
     if not (isinstance(max_iterations, int) and max_iterations >= 1):

@@ -33,6 +33,7 @@ from ..methods.pontryagin import BVPResult, Pontryagin, Relaxation, default_work
 from ..ocp.problem import Problem
 from ..results.direct_solution import DirectSolution
 from ..results.solution import Solution
+from .arguments import solve_keywords
 from .bvp import cost, warm_start
 from .continuation import limit_continuation, start_at_limits
 from .fallback import direct_rescue
@@ -64,6 +65,8 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
     evaluations on large meshes (default: the CPUs available, at most 4; 1 inside a pool of
     your own).
     """
+    tol, coarse_tol, max_nodes, coarse_max_nodes, workers = solve_keywords(
+        tol, coarse_tol, max_nodes, coarse_max_nodes, workers, branches, fallback, progress)
     seed = "direct" if seed is None else seed
     _check_arguments(problem, tol, coarse_tol, workers, seed)
     run = Settings(tol, coarse_tol, max_nodes, coarse_max_nodes,

@@ -28,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import InputError
+from ...model.checks import positive
 from ...ocp.evaluation import Evaluation
 from ...ocp.problem import Problem
 from ..guesses import initial_guess
@@ -54,10 +55,7 @@ class HermiteSimpson:
         if tracking_limit is not None:
             if problem.reference_path is None:
                 raise InputError("tracking_limit needs a path problem (PathTracking)")
-            if not (isinstance(tracking_limit, int | float) and np.isfinite(tracking_limit)
-                    and tracking_limit > 0):
-                raise InputError(f"tracking_limit must be a positive distance in m, got "
-                                 f"{tracking_limit!r}")
+            tracking_limit = positive(tracking_limit, "tracking_limit", "m", "distance")
         self.problem, self.tracking_limit = problem, tracking_limit
         self.arm = arm = problem.arm
         self.costs = problem.costs

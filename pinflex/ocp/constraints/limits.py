@@ -15,17 +15,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import InputError
+from ...model.checks import non_negative, real_array
 
 __all__ = ["JointLimit", "SpeedLimit", "TorqueLimit", "limit_vector"]
 
 
 def limit_vector(value: float | np.ndarray, n_joints: int, name: str) -> np.ndarray:
     """A limit per joint (N,) from a number or a vector, all positive."""
-    try:
-        limit = np.broadcast_to(np.asarray(value, dtype=float), (n_joints,)).copy()
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a positive number or {n_joints} of them, got "
-                         f"{value!r}") from None
+    limit = _per_joint(value, n_joints, name, "a positive number")
     if not np.all(np.isfinite(limit) & (limit > 0)):
         raise InputError(f"{name} must be positive, got {value!r}")
     return limit
@@ -40,10 +37,13 @@ def _frozen(owner: object, **arrays: object) -> None:
         object.__setattr__(owner, name, array)
 
 
-def _non_negative(value: float, name: str, low: float = 0.0) -> float:
-    if not (isinstance(value, int | float) and np.isfinite(value) and value >= low):
-        raise InputError(f"{name} must be a number >= {low:g}, got {value!r}")
-    return float(value)
+def _per_joint(value: object, n_joints: int, name: str, expected: str) -> np.ndarray:
+    """``value``, a number or one per joint, as a float array (N,)."""
+    try:
+        return np.broadcast_to(real_array(value, name), (n_joints,)).copy()
+    except (InputError, ValueError):
+        raise InputError(f"{name} must be {expected} or {n_joints} of them (one per joint), "
+                         f"got {value!r}") from None
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,7 +55,7 @@ class TorqueLimit:
     smoothing: float = 0.0
 
     def __post_init__(self) -> None:
-        _non_negative(self.smoothing, "torque_smoothing")
+        non_negative(self.smoothing, "torque_smoothing")
         _frozen(self, limit=self.limit)
 
 
@@ -69,8 +69,8 @@ class SpeedLimit:
     penalty: float = 1e3
 
     def __post_init__(self) -> None:
-        _non_negative(self.barrier, "speed_barrier", 1e-300)
-        _non_negative(self.penalty, "speed_penalty")
+        non_negative(self.barrier, "speed_barrier", 1e-300)
+        non_negative(self.penalty, "speed_penalty")
         _frozen(self, limit=self.limit)
 
 
@@ -85,20 +85,16 @@ class JointLimit:
     penalty: float = 1e3
 
     def __post_init__(self) -> None:
-        _non_negative(self.barrier, "joint_barrier", 1e-300)
-        _non_negative(self.penalty, "joint_penalty")
+        non_negative(self.barrier, "joint_barrier", 1e-300)
+        non_negative(self.penalty, "joint_penalty")
         _frozen(self, lower=self.lower, upper=self.upper)
 
     @classmethod
     def between(cls, lower: object, upper: object, n_joints: int, barrier: float = 1e-3,
                 penalty: float = 1e3) -> JointLimit:
         """The limits from numbers or vectors, checked: finite, lower < upper."""
-        try:
-            low = np.broadcast_to(np.asarray(lower, dtype=float), (n_joints,)).copy()
-            high = np.broadcast_to(np.asarray(upper, dtype=float), (n_joints,)).copy()
-        except (TypeError, ValueError):
-            raise InputError(f"joint limits must be numbers or {n_joints} of them, got "
-                             f"{lower!r} and {upper!r}") from None
+        low = _per_joint(lower, n_joints, "the lower joint limit", "a number (rad)")
+        high = _per_joint(upper, n_joints, "the upper joint limit", "a number (rad)")
         if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(low < high)):
             raise InputError(f"joint limits must be finite with lower < upper, got lower "
                              f"{low.tolist()} and upper {high.tolist()}")

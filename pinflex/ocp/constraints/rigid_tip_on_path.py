@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputError
+from ...model.checks import non_negative
 from ..paths import TipPath
 
 __all__ = ["RigidTipOnPath"]
@@ -37,8 +37,7 @@ class RigidTipOnPath:
     def __post_init__(self) -> None:
         for name, value, low in (("constraint_rate", self.rate, 0.0),
                                  ("regularisation", self.regularisation, 1e-300)):
-            if not (isinstance(value, int | float) and np.isfinite(value) and value >= low):
-                raise InputError(f"{name} must be a number >= {low:g}, got {value!r}")
+            non_negative(value, name, low)
 
     @property
     def gains(self) -> tuple[float, float]:

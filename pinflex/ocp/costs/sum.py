@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import InputError
+from ...model.checks import non_negative
 from ..evaluation import Evaluation
 from .base import CostTerm
 
@@ -21,6 +22,12 @@ class WeightedTerm:
     name: str
     weight: float
     term: CostTerm
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.name, str) and self.name):
+            raise InputError(f"a cost term's name must be a non-empty string, got {self.name!r}")
+        object.__setattr__(self, "weight", non_negative(self.weight, f"the weight of cost term "
+                                                                     f"{self.name!r}"))
 
 
 @dataclass(frozen=True)
@@ -37,11 +44,6 @@ class CostSum:
             if not isinstance(item.term, CostTerm):
                 raise InputError(f"cost term {item.name!r} must be a pinflex.ocp.CostTerm, got "
                                  f"{type(item.term).__name__}")
-            if isinstance(item.weight, bool) or not (
-                    isinstance(item.weight, int | float) and np.isfinite(item.weight)
-                    and item.weight >= 0.0):
-                raise InputError(f"the weight of cost term {item.name!r} must be a finite "
-                                 f"number >= 0, got {item.weight!r}")
 
     @property
     def weights(self) -> dict[str, float]:
@@ -59,7 +61,7 @@ class CostSum:
         unknown = set(weights) - set(self.weights)
         if unknown:
             raise InputError(f"no cost term {sorted(unknown)}: the terms are {list(self.weights)}")
-        # the sum checks the weights (a finite number >= 0 each) as it is built
+        # each term checks its weight (a finite number >= 0) as it is built
         return CostSum(tuple(WeightedTerm(item.name, weights.get(item.name, item.weight),
                                           item.term) for item in self.items))
 
