@@ -294,14 +294,15 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         _require_positive("length", self.length)
         _require_positive("flexural_rigidity (EI)", self.flexural_rigidity)
         _require_positive("mass_per_length (rho*A)", self.mass_per_length)
-        if not (np.isfinite(self.tip_mass) and self.tip_mass >= 0.0):
+        if not (_is_number(self.tip_mass) and np.isfinite(self.tip_mass) and self.tip_mass >= 0.0):
             raise ModelError(f"tip_mass must be >= 0 kg, got {self.tip_mass!r}")
         if isinstance(self.n_modes, bool) or not isinstance(self.n_modes, (int, np.integer)) \
                 or self.n_modes < 1:
             raise ModelError(f"n_modes must be an integer >= 1, got {self.n_modes!r}")
         if self.n_modes > MAX_MODES:
             raise ModelError(modes_beyond_precision(self.n_modes))
-        if not (np.isfinite(self.damping_ratio) and self.damping_ratio >= 0.0):
+        if not (_is_number(self.damping_ratio) and np.isfinite(self.damping_ratio)
+                and self.damping_ratio >= 0.0):
             raise ModelError(f"damping_ratio must be >= 0, got {self.damping_ratio!r}")
 
         set_ = object.__setattr__  # frozen dataclass: the derived constants are set once, here
@@ -396,7 +397,10 @@ def modes_beyond_precision(n_modes: int) -> str:
             "modes")
 
 
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
+
+
 def _require_positive(name: str, value: float) -> None:
-    if not (isinstance(value, (int, float, np.floating, np.integer)) and np.isfinite(value)
-            and value > 0.0):
+    if not (_is_number(value) and np.isfinite(value) and value > 0.0):
         raise ModelError(f"{name} must be a positive finite number, got {value!r}")

@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass, field
+from numbers import Real
 from pathlib import Path
 
 import numpy as np
@@ -133,6 +134,12 @@ class ArmParameters:
                 _non_negative(f"link {i} {key}", getattr(link, key))
         _positive("flexible youngs_modulus", self.youngs_modulus)
         _non_negative("payload mass", self.payload_mass)
+        for key in ("effort_limit", "velocity_limit"):
+            if getattr(self, key) is not None:
+                _positive(f"limits {key}", getattr(self, key))
+        if not (isinstance(self.gravity, tuple | list) and len(self.gravity) == 3
+                and all(map(_is_finite_number, self.gravity))):
+            raise ModelError(f"gravity must be 3 finite numbers (m/s^2), got {self.gravity!r}")
         if not self.link_names:
             object.__setattr__(self, "link_names",
                                tuple(f"link{i}" for i in range(1, len(self.links) + 1)))
@@ -580,11 +587,16 @@ def _number(table: dict, key: str, where: str, default: float | None = None) -> 
     return float(value)
 
 
+def _is_finite_number(value: object) -> bool:
+    return (isinstance(value, Real) and not isinstance(value, bool | np.bool_)
+            and math.isfinite(value))
+
+
 def _positive(name: str, value: float) -> None:
-    if not (math.isfinite(value) and value > 0.0):
+    if not (_is_finite_number(value) and value > 0.0):
         raise ModelError(f"{name} must be positive, got {value!r}")
 
 
 def _non_negative(name: str, value: float) -> None:
-    if not (math.isfinite(value) and value >= 0.0):
+    if not (_is_finite_number(value) and value >= 0.0):
         raise ModelError(f"{name} must be >= 0, got {value!r}")

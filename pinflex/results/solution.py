@@ -243,6 +243,10 @@ def _read_arrays(path: Path) -> dict[str, np.ndarray]:
         raise InputError(f"{path} is not a solution archive (.npz): not a zip file (truncated, "
                          "or another kind of file)")
     try:
+        with zipfile.ZipFile(path) as archive:
+            damaged = archive.testzip()       # numpy reads a member without checking its CRC
+        if damaged is not None:
+            raise zipfile.BadZipFile(f"its member {damaged} fails its CRC check")
         with np.load(path, allow_pickle=False) as archive:
             arrays = {name: archive[name] for name in _SAVED_ARRAYS if name in archive.files}
     except (OSError, EOFError, ValueError, zipfile.BadZipFile, zlib.error) as exc:

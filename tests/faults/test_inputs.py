@@ -8,6 +8,7 @@ assert the exception's type and the element or argument its message names, not i
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections.abc import Callable
@@ -321,3 +322,28 @@ def test_from_urdf_arguments(tmp_path):
         assert named in str(info.value)
     arm = FlexibleArm.from_urdf(PAPER, n_modes=np.int64(1), damping_ratio=np.float32(0.01))
     assert arm.n_modes == 1 and arm.beam.damping_ratio == pytest.approx(0.01)
+
+
+def test_parameter_tables_refuse_what_is_not_a_number():
+    paper = pinflex.ArmParameters.from_toml(pinflex.MODELS_DIR / "paper_arm.toml")
+    first = paper.links[0]
+    for change, named in (({"links": (dataclasses.replace(first, length="a"), *paper.links[1:])},
+                           "link 1 length"),
+                          ({"payload_mass": None}, "payload mass"),
+                          ({"gravity": "down"}, "gravity"),
+                          ({"effort_limit": -1.0}, "effort_limit")):
+        with pytest.raises(ModelError) as info:
+            dataclasses.replace(paper, **change)
+        assert named in str(info.value)
+    scaled = dataclasses.replace(first, length=np.float32(0.3))
+    assert dataclasses.replace(paper, links=(scaled, *paper.links[1:])).links[0].mass > 0.0
+
+
+def test_a_damaged_archive_member_is_refused(saved):
+    data = bytearray(saved.read_bytes())
+    middle = len(data) // 2
+    data[middle:middle + 64] = bytes(64)
+    saved.write_bytes(bytes(data))
+    with pytest.raises(PinflexError) as info:
+        pinflex.load_solution(saved)
+    assert saved.name in str(info.value)
