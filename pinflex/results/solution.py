@@ -198,14 +198,16 @@ def load_solution(path: str | Path) -> Solution:
         relaxation = meta.get("relaxation")
         relaxation = None if relaxation is None else Relaxation.from_dict(relaxation)
     except PinflexError as exc:
-        raise InputError(f"{meta_path}: its problem cannot be rebuilt: {exc}") from None
+        raise InputError(f"{meta_path} is not a pinflex solution: its problem cannot be "
+                         f"rebuilt: {exc}") from None
     except (AttributeError, KeyError, TypeError, ValueError) as exc:
-        raise InputError(f"{meta_path}: its problem or relaxation is incomplete or malformed "
-                         f"({type(exc).__name__}: {exc})") from None
+        raise InputError(f"{meta_path} is not a pinflex solution: its problem or relaxation is "
+                         f"incomplete or malformed ({type(exc).__name__}: {exc})") from None
     _check_arrays(arrays, problem, meta["converged"], path)
     branch, diagnostics = meta.get("branch", ""), meta.get("diagnostics", {})
     if not (isinstance(branch, str) and isinstance(diagnostics, dict)):
-        raise InputError(f"{meta_path}: 'branch' must be a string and 'diagnostics' a mapping")
+        raise InputError(f"{meta_path} is not a pinflex solution: 'branch' must be a string "
+                         "and 'diagnostics' a mapping")
     return Solution(problem, arrays["t"], arrays["x"], arrays["costate"], arrays["parameters"],
                     converged=meta["converged"], branch=branch, diagnostics=diagnostics,
                     relaxation=relaxation)
@@ -221,19 +223,21 @@ def _read_meta(meta_path: Path) -> dict:
     try:
         meta = json.loads(meta_path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise InputError(f"{meta_path} is not a readable solution description (JSON): "
-                         f"{exc}") from None
+        raise InputError(f"{meta_path} is not a pinflex solution: not readable JSON "
+                         f"({exc})") from None
     if not isinstance(meta, dict):
-        raise InputError(f"{meta_path}: a solution description is a JSON object, got "
-                         f"{type(meta).__name__}")
+        raise InputError(f"{meta_path} is not a pinflex solution: its JSON is a "
+                         f"{type(meta).__name__}, not an object")
     if meta.get("format") not in (1, FORMAT_VERSION):
-        raise InputError(f"{meta_path}: unknown format {meta.get('format')!r}")
+        raise InputError(f"{meta_path} is not a pinflex solution: unknown format "
+                         f"{meta.get('format')!r}")
     missing = [key for key in ("problem", "converged") if key not in meta]
     if missing:
-        raise InputError(f"{meta_path}: missing {', '.join(missing)}")
+        raise InputError(f"{meta_path} is not a pinflex solution: missing "
+                         f"{', '.join(missing)}")
     if not isinstance(meta["converged"], bool):
-        raise InputError(f"{meta_path}: 'converged' must be true or false, got "
-                         f"{meta['converged']!r}")
+        raise InputError(f"{meta_path} is not a pinflex solution: 'converged' must be true or "
+                         f"false, got {meta['converged']!r}")
     return meta
 
 
