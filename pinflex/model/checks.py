@@ -32,18 +32,19 @@ def number(value: object, name: str, expected: str = "a finite number") -> float
 
 
 def positive(value: object, name: str, unit: str = "", what: str = "number") -> float:
-    """``value`` > 0 as a float; ``what`` and ``unit`` name it in the message ('distance',
-    'm')."""
-    expected = f"a positive {what}" + (f" ({unit})" if unit else "")
+    """``value`` > 0 as a float; ``what`` and ``unit`` name it in the message ('a positive
+    distance in m')."""
+    expected = f"a positive {what}" + (f" in {unit}" if unit else "")
     value_ = number(value, name, expected)
     if value_ <= 0.0:
         raise InputError(f"{name} must be {expected}, got {value!r}")
     return value_
 
 
-def non_negative(value: object, name: str, minimum: float = 0.0) -> float:
-    """``value`` >= ``minimum`` (default 0) as a float."""
-    expected = f"a finite number >= {minimum:g}"
+def non_negative(value: object, name: str, minimum: float = 0.0, finite: str = "") -> float:
+    """``value`` >= ``minimum`` (default 0) as a float (always finite; ``finite`` = "finite "
+    says so in the message)."""
+    expected = f"a {finite}number >= {minimum:g}"
     value_ = number(value, name, expected)
     if value_ < minimum:
         raise InputError(f"{name} must be {expected}, got {value!r}")

@@ -61,7 +61,7 @@ def simulate(arm: FlexibleArm, q0: np.ndarray, dq0: np.ndarray, duration: float,
         raise InputError(f"arm must be a FlexibleArm, got {type(arm).__name__}")
     q0 = arm._vector(q0, arm.nq, "q0")
     dq0 = arm._vector(dq0, arm.nq, "dq0")
-    duration = positive(duration, "duration", "s")
+    duration = positive(duration, "duration", what="number of seconds")
     n_samples = count(n_samples, "n_samples", 2)
     rtol, atol = positive(rtol, "rtol"), positive(atol, "atol")
     if not (isinstance(method, str) and method in METHODS):

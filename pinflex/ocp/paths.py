@@ -92,7 +92,7 @@ class TipPath(ABC):
 
 
 def _positive_duration(duration: float) -> float:
-    return positive(duration, "path duration", "s")
+    return positive(duration, "path duration", what="number of seconds")
 
 
 def _point(value: object, name: str) -> np.ndarray:

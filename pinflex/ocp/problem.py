@@ -55,7 +55,7 @@ class Problem:
                  constraints: Constraints | None = None) -> None:
         if not isinstance(arm, FlexibleArm):
             raise InputError(f"arm must be a FlexibleArm, got {type(arm).__name__}")
-        duration = positive(duration, "duration", "s")
+        duration = positive(duration, "duration", what="number of seconds")
         for name, end in (("start", start), ("goal", goal)):
             if not isinstance(end, End):
                 raise InputError(f"{name} must be a resolved end (pinflex.ocp.ends), got "

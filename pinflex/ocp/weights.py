@@ -63,7 +63,7 @@ def check_weights(weights: object) -> None:
     """Every weight of a weights dataclass finite and >= 0 (stored as a float), and w_tau > 0."""
     for f in fields(weights):
         object.__setattr__(weights, f.name, non_negative(getattr(weights, f.name),
-                                                         f"weight {f.name}"))
+                                                         f"weight {f.name}", finite="finite "))
     if weights.w_tau <= 0.0:
         raise InputError("w_tau must be > 0: it keeps the Hamiltonian strictly convex in the "
                          "control")

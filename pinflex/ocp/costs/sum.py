@@ -26,8 +26,8 @@ class WeightedTerm:
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and self.name):
             raise InputError(f"a cost term's name must be a non-empty string, got {self.name!r}")
-        object.__setattr__(self, "weight", non_negative(self.weight, f"the weight of cost term "
-                                                                     f"{self.name!r}"))
+        object.__setattr__(self, "weight", non_negative(
+            self.weight, f"the weight of cost term {self.name!r}", finite="finite "))
 
 
 @dataclass(frozen=True)
