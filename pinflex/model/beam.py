@@ -20,6 +20,7 @@ Everything here is a constant of the beam, computed once when the beam is built
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,7 +29,12 @@ from scipy.optimize import brentq
 
 from ..errors import ModelError
 
-__all__ = ["EulerBernoulliBeam"]
+__all__ = ["MAX_MODES", "EulerBernoulliBeam"]
+
+#: The most modes whose roots double precision resolves here. :func:`_eigenvalues` scans the
+#: frequency equation, which divides by cosh(s), on s in [0, (M + 1) pi]; cosh(s) ~ e^s / 2 is
+#: finite up to s = ln(2 * DBL_MAX) = 710.48, so (M + 1) pi must stay below it: M <= 225.
+MAX_MODES = math.floor((math.log(sys.float_info.max) + math.log(2.0)) / math.pi) - 1
 
 
 def _frequency_function(s: float, mu: float) -> float:
@@ -288,12 +294,15 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         _require_positive("length", self.length)
         _require_positive("flexural_rigidity (EI)", self.flexural_rigidity)
         _require_positive("mass_per_length (rho*A)", self.mass_per_length)
-        if not (np.isfinite(self.tip_mass) and self.tip_mass >= 0.0):
+        if not (_is_number(self.tip_mass) and np.isfinite(self.tip_mass) and self.tip_mass >= 0.0):
             raise ModelError(f"tip_mass must be >= 0 kg, got {self.tip_mass!r}")
         if isinstance(self.n_modes, bool) or not isinstance(self.n_modes, (int, np.integer)) \
                 or self.n_modes < 1:
             raise ModelError(f"n_modes must be an integer >= 1, got {self.n_modes!r}")
-        if not (np.isfinite(self.damping_ratio) and self.damping_ratio >= 0.0):
+        if self.n_modes > MAX_MODES:
+            raise ModelError(modes_beyond_precision(self.n_modes))
+        if not (_is_number(self.damping_ratio) and np.isfinite(self.damping_ratio)
+                and self.damping_ratio >= 0.0):
             raise ModelError(f"damping_ratio must be >= 0, got {self.damping_ratio!r}")
 
         set_ = object.__setattr__  # frozen dataclass: the derived constants are set once, here
@@ -380,7 +389,18 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         return float(np.sum(1.0 / np.diag(self.stiffness)))
 
 
+def modes_beyond_precision(n_modes: int) -> str:
+    """Why ``n_modes`` > :data:`MAX_MODES` is refused, for the message of whoever refuses it."""
+    return (f"n_modes = {n_modes} is more than double precision resolves: the frequency "
+            f"equation of mode {n_modes} needs cosh(s) up to s = {(n_modes + 1) * math.pi:.1f}, "
+            f"beyond the largest double (cosh overflows above s = 710.5); at most {MAX_MODES} "
+            "modes")
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
+
+
 def _require_positive(name: str, value: float) -> None:
-    if not (isinstance(value, (int, float, np.floating, np.integer)) and np.isfinite(value)
-            and value > 0.0):
+    if not (_is_number(value) and np.isfinite(value) and value > 0.0):
         raise ModelError(f"{name} must be a positive finite number, got {value!r}")

@@ -12,6 +12,7 @@ from ..errors import ConvergenceWarning, InputError
 from ..methods.direct import HermiteSimpson, run_ipopt
 from ..ocp.problem import Problem
 from ..results.direct_solution import DirectSolution
+from .arguments import direct_keywords
 
 __all__ = ["solve_direct"]
 
@@ -29,10 +30,8 @@ def solve_direct(problem: Problem, mesh: int | np.ndarray = 100, tol: float = 1e
     ``converged = False``, warns with :class:`pinflex.ConvergenceWarning`, and says why in
     ``diagnostics``.
     """
-    if not (0.0 < tol < 1.0):
-        raise InputError(f"tol must lie in (0, 1), got {tol!r}")
-    if not (isinstance(max_iterations, int) and max_iterations >= 1):
-        raise InputError(f"max_iterations must be a positive integer, got {max_iterations!r}")
+    mesh, tol, max_iterations, tracking_limit = direct_keywords(mesh, tol, max_iterations,
+                                                                tracking_limit, verbose)
     nlp = HermiteSimpson(problem, mesh, tracking_limit)
     if guess is None:
         z0 = nlp.initial_guess()
@@ -44,6 +43,18 @@ def solve_direct(problem: Problem, mesh: int | np.ndarray = 100, tol: float = 1e
     start = time.perf_counter()
     z, multipliers, stats = run_ipopt(nlp, z0, tol, max_iterations, verbose)
     seconds = time.perf_counter() - start
+    # IPOPT's last iterate of a failed run may be far out: its measures are judged, not warned of
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        solution = _solution(problem, nlp, z, multipliers, stats, seconds, tol)
+    if not solution.converged:
+        warnings.warn(f"pinflex.solve_direct did not converge: {solution.summary()}",
+                      ConvergenceWarning, stacklevel=2)
+    return solution
+
+
+def _solution(problem: Problem, nlp: HermiteSimpson, z: np.ndarray, multipliers: np.ndarray,
+              stats: dict, seconds: float, tol: float) -> DirectSolution:
+    """IPOPT's answer as a DirectSolution, with its diagnostics."""
     x, u = nlp.split(z)
     tau = nlp.torques(z)
     costate, parameters = nlp.costate_estimate(z, multipliers)
@@ -56,10 +67,8 @@ def solve_direct(problem: Problem, mesh: int | np.ndarray = 100, tol: float = 1e
                    "constraint_violation": violation, "tol": tol,
                    "evaluations": {name: int(stats.get(f"n_call_{name}", 0))
                                    for name in ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g")}}
+    if "evaluation_failure" in stats:
+        diagnostics["evaluation_failure"] = stats["evaluation_failure"]
     terms = nlp.cost_terms(z)
-    solution = DirectSolution(problem, nlp.times.copy(), x.copy(), u.copy(), tau, costate,
-                              parameters, sum(terms.values()), terms, converged, diagnostics)
-    if not converged:
-        warnings.warn(f"pinflex.solve_direct did not converge: {solution.summary()}",
-                      ConvergenceWarning, stacklevel=2)
-    return solution
+    return DirectSolution(problem, nlp.times.copy(), x.copy(), u.copy(), tau, costate,
+                          parameters, sum(terms.values()), terms, converged, diagnostics)

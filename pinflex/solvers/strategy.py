@@ -36,6 +36,7 @@ from ..methods.pontryagin import BVPResult, Pontryagin, Relaxation, default_work
 from ..ocp.problem import Problem
 from ..results.direct_solution import DirectSolution
 from ..results.solution import Solution
+from .arguments import solve_keywords
 from .bvp import cost, warm_start
 from .continuation import limit_continuation, start_at_limits
 from .fallback import direct_rescue
@@ -73,13 +74,18 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
     then stops, and the solve returns as failed (``failure_kind`` "time_limit") within about a
     second of it.
     """
-    seed = "direct" if seed is None else seed
-    _check_arguments(problem, tol, coarse_tol, workers, seed, time_limit)
+    _check_problem(problem)
+    tol, coarse_tol, max_nodes, coarse_max_nodes, workers, seed, time_limit = solve_keywords(
+        tol, coarse_tol, max_nodes, coarse_max_nodes, workers, branches, fallback, progress,
+        seed, time_limit)
     run = Settings(tol, coarse_tol, max_nodes, coarse_max_nodes,
                    default_workers() if workers is None else workers,
                    progress or (lambda message: None), time.perf_counter())
     diagnostics = {"branches": [], "tol": tol, "coarse_tol": coarse_tol, "time_limit": time_limit}
-    with deadline.time_limit(time_limit):
+    # the stages judge their own iterates (finite, converged), so numpy's overflow warnings on
+    # the way to a failed stage would only be noise
+    with deadline.time_limit(time_limit), np.errstate(over="ignore", invalid="ignore",
+                                                      divide="ignore"):
         try:
             solution = _strategy(problem, branches, guess, fallback, seed, run, diagnostics)
         except STAGE_FAILURES as exc:
@@ -155,21 +161,10 @@ def _direct_result(direct: DirectSolution, kind: str, reason: str, run: Settings
     return Solution.from_direct(direct, diagnostics)
 
 
-def _check_arguments(problem: object, tol: float, coarse_tol: float, workers: object,
-                     seed: object, time_limit: object) -> None:
+def _check_problem(problem: object) -> None:
     if not isinstance(problem, Problem):
         raise InputError(f"solve() takes a pinflex problem, got {type(problem).__name__}")
     Pontryagin(problem)       # refuses, before any seed is solved, what the principle cannot take
-    if not (0.0 < tol < 1.0 and 0.0 < coarse_tol < 1.0):
-        raise InputError(f"tolerances must lie in (0, 1), got tol={tol!r}, coarse_tol={coarse_tol!r}")
-    if workers is not None and not (isinstance(workers, int) and workers >= 1):
-        raise InputError(f"workers must be a positive integer, got {workers!r}")
-    if seed not in ("branches", "direct"):
-        raise InputError(f"seed must be 'branches' or 'direct', got {seed!r}")
-    if time_limit is not None and not (isinstance(time_limit, int | float | np.number)
-                                       and not isinstance(time_limit, bool) and time_limit > 0):
-        raise InputError(f"time_limit must be a positive number of seconds or None, got "
-                         f"{time_limit!r}")
 
 
 def _warm_start_at_limits(problem: Problem, guess: DirectSolution, run: Settings,

@@ -24,6 +24,14 @@ def run_ipopt(nlp: HermiteSimpson, z0: np.ndarray, tol: float, max_iterations: i
     gives IPOPT NaN, which it answers by a shorter step, or at the start by
     "Invalid_Number_Detected"; the first such failure is in ``stats["evaluation_failure"]``.
     """
+    # overflow on the way to a failed run is judged by IPOPT (and the failed evaluations
+    # below), not warned of
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return _run(nlp, z0, tol, max_iterations, verbose)
+
+
+def _run(nlp: HermiteSimpson, z0: np.ndarray, tol: float, max_iterations: int,
+         verbose: bool) -> tuple[np.ndarray, np.ndarray, dict]:
     import casadi
 
     n, m = nlp.n_variables, nlp.n_constraints

@@ -430,8 +430,9 @@ def _stopped(system: CanonicalSystem, t: np.ndarray, y: np.ndarray,
         status, message = (STATUS_NUMERICAL_FAILURE,
                            f"numerical failure ({type(exc).__name__}: {exc})")
     params = np.zeros(0) if parameters is None else np.asarray(parameters, dtype=float)
+    guess = make_interp_spline(t, y, k=1, axis=1, check_finite=False)
     return BVPResult(success=False, status=status, message=message, t=np.asarray(t, dtype=float),
-                     y=y, parameters=params, interpolant=make_interp_spline(t, y, k=1, axis=1),
+                     y=y, parameters=params, interpolant=guess,
                      niter=0, n_nodes=int(np.size(t)), max_residual=float("inf"),
                      max_residual_time=0.0, bc_residual=float("inf"), tol=tol, seconds=seconds,
                      counts=system.counts)
