@@ -3,7 +3,7 @@
     pinflex reproduce [--out DIR] [--cases 1,2,...] [--tol T] [--modes M] [--no-html]
                       [--formulation {constrained,elastic}]
                                          the paper's cases: solutions, figures, animations, tables
-    pinflex solve PROBLEM.toml [--out DIR] [--tol T] [--no-html]
+    pinflex solve PROBLEM.toml [--out DIR] [--tol T] [--time-limit S] [--no-html]
                                          a problem described in a TOML file (pinflex.app.problem_file)
     pinflex sweep (PROBLEM.toml | --case K) --grid w_phi=1,10,100 [--grid ...] [--points FILE.toml]
                   [--out DIR] [--tol T] [--workers N] [--restart] [--objectives a,b,c]
@@ -36,6 +36,7 @@ from ..paper.cases import CASES, FORMULATIONS
 from ..results.solution import load_solution
 from ..solvers import solve
 from ..solvers.direct import solve_direct
+from ..solvers.strategy import TIME_LIMIT
 from ..viz.visualisation import export_html
 from .problem_file import read_problem
 
@@ -199,6 +200,9 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     from ..viz.plots import save_figures
 
     _check(args)
+    if not args.time_limit > 0.0:                     # nan too
+        raise InputError(f"--time-limit must be a positive number of seconds, got "
+                         f"{args.time_limit:g}")
     path = Path(args.problem)
     problem = read_problem(path)
     print(f"{path}: {problem.describe()}")
@@ -213,7 +217,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             print(direct.summary())
             guess = direct if direct.converged else None
         solution = solve(problem, tol=args.tol, branches=not args.single_branch,
-                         progress=_progress(args.quiet), guess=guess)
+                         progress=_progress(args.quiet), guess=guess, time_limit=args.time_limit)
     npz = solution.save(out / path.stem)
     written = [npz, npz.with_suffix(".json"), *save_figures(solution, out)]
     if not args.no_html:
@@ -221,6 +225,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                                    magnification=args.magnification))
     print(solution.summary())
     print(f"wrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
+    if solution.method == "direct":
+        failed = solution.diagnostics["pontryagin_failure"]["reason"]
+        print(f"pinflex solve: solved by direct collocation (100 intervals); Pontryagin's solve "
+              f"did not converge: {' '.join(failed.split())}", file=sys.stderr)
     if not solution.converged:
         reason = solution.diagnostics.get("failure", "solve reported no reason")
         print(f"pinflex solve: not converged (the files say so): {' '.join(reason.split())}",
@@ -438,6 +446,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="start Pontryagin's solver from the direct solution (Hermite-Simpson "
                           "on 100 intervals, IPOPT) of the problem's own guess, instead of the "
                           "cheapest of one per elbow branch (the default)")
+    sol.add_argument("--time-limit", type=float, default=TIME_LIMIT, metavar="S",
+                     help=f"stop the solve after S seconds and report it as not converged "
+                          f"(default {TIME_LIMIT:g})")
     sol.add_argument("--check", action="store_true",
                      help="read and check the file, print the problem it describes, and stop")
     sol.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")

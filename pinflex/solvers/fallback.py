@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from ..methods.failures import STAGE_FAILURES
 from ..methods.pontryagin import BVPResult, Pontryagin
 from ..ocp.problem import Problem
 from ..results.direct_solution import DirectSolution
@@ -37,13 +38,22 @@ def direct_rescue(problem: Problem, tol: float, max_nodes: int, say: Progress) -
     rescue = Rescue(direct, None, {"direct": direct.summary()})
     if not direct.converged:
         return rescue
+    try:
+        rescue.pontryagin = _pontryagin_from(problem, direct, tol, max_nodes, say, rescue.info)
+    except STAGE_FAILURES as exc:      # the direct solution stands, whatever happens after it
+        rescue.info["result"] = f"numerical failure ({type(exc).__name__}: {exc})"
+    return rescue
+
+
+def _pontryagin_from(problem: Problem, direct: DirectSolution, tol: float, max_nodes: int,
+                     say: Progress, info: dict) -> tuple[Pontryagin, BVPResult] | None:
+    """Pontryagin's coarse solve from a converged direct solution, or None; its account into
+    ``info``."""
     if not problem.limited:
         canonical = Pontryagin(problem)
         result = warm_start(canonical, direct, tol, max_nodes)
-        rescue.info["result"] = result.describe()
-        rescue.pontryagin = (canonical, result) if result.success else None
-        return rescue
+        info["result"] = result.describe()
+        return (canonical, result) if result.success else None
     rescued, more = start_at_limits(problem, direct, tol, max_nodes, say)
-    rescue.info.update(more)
-    rescue.pontryagin = rescued if rescued[1].success else None
-    return rescue
+    info.update(more)
+    return rescued if rescued[1].success else None

@@ -26,6 +26,7 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -100,51 +101,81 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
     return solution
 
 
+@dataclass
+class _Attempt:
+    """Where Pontryagin's stages stand: the transcription and coarse result reached, and, if
+    they failed, the kind (:class:`.outcome.Failure`), the reason and the result to show."""
+
+    candidate: Pontryagin
+    coarse: BVPResult | None
+    kind: str = ""
+    reason: str = ""
+    failed: BVPResult | str | None = None
+
+
 def _strategy(problem: Problem, branches: bool, guess: Solution | DirectSolution | None,
               fallback: bool, seed: str, run: Settings, diagnostics: dict) -> Solution:
     """The stages of the module docstring, in order."""
-    limited = problem.limited
-    trials: list[dict] = diagnostics["branches"]
-    best = None
-    if isinstance(guess, DirectSolution) and limited:
+    if isinstance(guess, DirectSolution) and problem.limited:
         solved = _warm_start_at_limits(problem, guess, run, diagnostics)
         if solved is not None:
             return solved
-    elif guess is not None or seed == "direct":
-        best = _warm_start(problem, guess, branches, run, trials)
-    if best is None:                 # the branch seeds only without a warm start, or after it
-        best = _branch_seeds(problem, branches, run, trials)
-    if best is None:
-        candidate, coarse = _free(problem), None
-        kind, reason, failed = Failure.NO_BRANCH, "no branch converged at the coarse tolerance", \
-            failed_result(trials)
-    else:
-        candidate, coarse, _ = best
-        kind, reason, failed = "", "", None
-    if best is not None and limited:
-        candidate, coarse, kind, reason, failed = _limits(problem, candidate, coarse, run,
-                                                          diagnostics)
+        guess, seed = None, "branches"
+    attempt = _coarse_stages(problem, branches, guess, seed, run, diagnostics)
     direct = None
-    if reason and fallback:
-        run.say(f"{reason}: falling back on direct collocation")
+    if attempt.reason and fallback and deadline.remaining() > 0.0:
+        run.say(f"{attempt.reason}: falling back on direct collocation")
         rescue = direct_rescue(problem, run.coarse_tol, run.coarse_max_nodes, run.say)
-        diagnostics["direct_fallback"] = {"reason": reason, "kind": kind, **rescue.info}
+        diagnostics["direct_fallback"] = {"reason": attempt.reason, "kind": attempt.kind,
+                                          **rescue.info}
         direct = rescue.direct
         if rescue.pontryagin is not None:
-            (candidate, coarse), reason = rescue.pontryagin, ""
-    if reason:
-        solved = None
-    else:
-        solved = finish(candidate, coarse, run, diagnostics)
-        if solved.converged:
-            return solved
-        kind, reason = solved.diagnostics["failure_kind"], solved.diagnostics["failure"]
-    if direct is not None and direct.converged:
-        return _direct_result(direct, kind, reason, run, diagnostics)
+            attempt = _Attempt(*rescue.pontryagin)
+    return _conclude(attempt, direct, run, diagnostics)
+
+
+def _coarse_stages(problem: Problem, branches: bool, guess: Solution | DirectSolution | None,
+                   seed: str, run: Settings, diagnostics: dict) -> _Attempt:
+    """Seeds, coarse solve and limit continuation (stages 1-3)."""
+    trials: list[dict] = diagnostics["branches"]
+    best = None
+    if guess is not None or seed == "direct":
+        best = _warm_start(problem, guess, branches, run, trials)
+    if best is None and deadline.remaining() > 0.0:   # without a warm start, or after it
+        best = _branch_seeds(problem, branches, run, trials)
+    if best is None:
+        return _Attempt(_free(problem), None, Failure.NO_BRANCH,
+                        "no branch converged at the coarse tolerance", failed_result(trials))
+    candidate, coarse, _ = best
+    if not problem.limited:
+        return _Attempt(candidate, coarse)
+    return _Attempt(*_limits(problem, candidate, coarse, run, diagnostics))
+
+
+def _conclude(attempt: _Attempt, direct: DirectSolution | None, run: Settings,
+              diagnostics: dict) -> Solution:
+    """Refinement (stage 5) where the coarse stages succeeded; where they or it failed, the
+    direct fallback's converged solution if there is one, else the failure."""
+    solved = None
+    rescued = direct is not None and direct.converged
+    if not attempt.reason:
+        try:
+            solved = finish(attempt.candidate, attempt.coarse, run, diagnostics)
+        except STAGE_FAILURES as exc:
+            if not rescued:
+                raise
+            attempt.kind, attempt.reason = Failure.NUMERICAL, f"{type(exc).__name__}: {exc}"
+        else:
+            if solved.converged:
+                return solved
+            attempt.kind = solved.diagnostics["failure_kind"]
+            attempt.reason = solved.diagnostics["failure"]
+    if rescued:
+        return _direct_result(direct, attempt.kind, attempt.reason, run, diagnostics)
     if solved is not None:
         return solved
     diagnostics["seconds"] = time.perf_counter() - run.start
-    return failure(candidate, failed, diagnostics, kind, reason)
+    return failure(attempt.candidate, attempt.failed, diagnostics, attempt.kind, attempt.reason)
 
 
 def _direct_result(direct: DirectSolution, kind: str, reason: str, run: Settings,

@@ -182,3 +182,30 @@ def test_a_direct_solution_survives_its_file(problem, tmp_path):
     assert loaded.method == "direct" and loaded.converged == direct.converged
     np.testing.assert_array_equal(loaded.u, solution.u)
     assert loaded.cost == solution.cost
+
+
+def test_the_command_line_reports_a_direct_result_as_such(monkeypatch, tmp_path, capsys):
+    """`pinflex solve`: the direct fallback's solution is written, the exit status is 0 and
+    stderr says by which method and why Pontryagin's did not converge."""
+    from pinflex.app import cli
+
+    def stuck(canonical, target, start, tol, max_nodes, say, **options):
+        looser = target.with_limits(2.0 * target.torque_limit, 0.0, None, 1.0, 1.0)
+        return canonical.relaxed(looser), start, [{"walk": 0.0, "converged": True}]
+
+    def no_pontryagin(problem, direct, tol, max_nodes, say):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    monkeypatch.setattr(strategy, "limit_continuation", stuck)
+    monkeypatch.setattr(fallback, "start_at_limits", no_pontryagin)
+    file = tmp_path / "limited.toml"
+    file.write_text('kind = "point_to_point"\nduration = 3.0\nstart = { tip = [1.4, 0.0] }\n'
+                    'goal = { tip = [1.27, 0.1] }\ntorque_limit = 0.05\n'
+                    '[arm]\nmodel = "paper_arm"\nn_modes = 1\n'
+                    '[weights]\nw_phi = 50.0\nw_tau = 1.0\nw_v = 50.0\n')
+    status = cli.main(["solve", str(file), "--tol", "1e-3", "--single-branch", "--no-html",
+                       "-q", "--out", str(tmp_path / "out")])
+    assert status == 0
+    loaded = pinflex.load_solution(tmp_path / "out" / "limited.npz")
+    assert loaded.converged and loaded.method == "direct"
+    assert "direct collocation" in capsys.readouterr().err
