@@ -130,7 +130,7 @@ def test_overlay_shows_each_motions_values_in_the_stated_units(paper_motion, oth
     check(figure.axes[0], [1e3 * m.delta for m in motions])           # mm
     assert "mm" in figure.axes[0].get_ylabel()
     legend = [text.get_text() for text in figure.legends[0].get_texts()]
-    assert legend == labels
+    assert [text.split(" (")[0] for text in legend] == labels  # + "(not converged)", "(dashed: ...)"
 
     for function, values, unit in ((plots.joint_angles, thetas, "(rad)"),
                                    (plots.joint_speeds, speeds, "(rad/s)"),
@@ -161,7 +161,8 @@ def test_tip_path_shows_both_tips_the_ends_and_the_desired_path(paper_motion, pa
     assert ax.get_aspect() == 1.0
     assert (ax.get_xlabel(), ax.get_ylabel()) == ("x (m)", "y (m)")
     texts = [text.get_text() for text in ax.get_legend().get_texts()]
-    assert texts[:2] == ["free", "path"] and "desired path" in texts and "start" in texts
+    assert texts[0] == "free" and texts[1].startswith("path")   # "(dashed: on free)": the same motion
+    assert "desired path" in texts and "start" in texts
 
 
 def test_tracking_error_is_the_elastic_tips_distance_in_mm_with_the_limit(path_motion):
@@ -305,3 +306,56 @@ def test_figures_build_in_threads_without_pyplot(paper_motion, other_paper_motio
                             check=False)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "False"
+
+
+# ---------------------------------------------------------------------------- titles, overlays, clipping
+def test_a_failed_solve_says_not_converged_in_every_title_and_its_label(paper_solution, paper_motion,
+                                                                         tmp_path):
+    assert not paper_solution.converged
+    figure = plots.joint_torques([paper_motion, paper_solution], ["motion", "failed"])
+    assert "not converged" in figure.axes[0].get_title()
+    legend = [text.get_text() for text in figure.legends[0].get_texts()]
+    assert "not converged" in legend[1] and "not converged" not in legend[0]
+    assert "not converged" not in plots.joint_torques(paper_motion).axes[0].get_title()
+    for function in (plots.tip_path, plots.tip_deflection, plots.joint_angles, plots.joint_speeds):
+        assert "not converged" in function(paper_solution).axes[0].get_title()
+
+
+def test_save_figures_puts_the_title_on_every_figure(paper_motion, path_motion, tmp_path):
+    paths = plots.save_figures([paper_motion], tmp_path, title="Case 4: w_phi 50")
+    assert len(paths) == 6
+    figure = plots.tip_deflection(paper_motion)
+    plots._head(figure, "Case 4: w_phi 50")
+    assert figure.axes[0].get_title().startswith("Case 4: w_phi 50")
+    overview = plots.overview(paper_motion)
+    plots._head(overview, "Case 4")
+    assert overview.get_suptitle() == "Case 4"
+    with pytest.raises(InputError, match="title"):
+        plots.save_figures(paper_motion, tmp_path, title=4)
+
+
+def test_a_motion_on_an_earlier_one_is_dashed_on_top(paper_motion, other_paper_motion):
+    twin = dataclasses.replace(paper_motion)                           # the same motion again
+    figure = plots.joint_speeds([paper_motion, other_paper_motion, twin], ["a", "b", "c"])
+    lines = _data_lines(figure.axes[0])
+    assert [line.get_linestyle() for line in lines] == ["-", "-", "--"]
+    assert lines[2].get_zorder() > lines[0].get_zorder()
+    legend = [text.get_text() for text in figure.legends[0].get_texts()]
+    assert legend[2] == "c (dashed: on a)" and legend[1] == "b"
+
+
+def test_torque_spikes_at_the_ends_are_clipped_and_noted(paper_motion):
+    spiked = SimpleNamespace(**{name: getattr(paper_motion, name) for name in
+                                ("arm", "t", "q", "dq", "delta", "rigid_tip", "elastic_tip")})
+    tau = np.array(paper_motion.tau)
+    tau[:2] = 40.0 * np.abs(tau).max()                                  # a 5 ms spike at t = 0
+    spiked.tau = tau
+    figure = plots.joint_torques(spiked)
+    for i, ax in enumerate(figure.axes):
+        bottom, top = ax.get_ylim()
+        assert bottom == -top
+        assert top < 0.5 * tau[:2, i].max()                             # the spike is cut off
+        assert top >= 1.5 * paper_motion.arm.effort_limit[i]            # the limit stays in view
+        notes = [text for text in ax.texts if text.get_gid() == "clipped"]
+        assert len(notes) == 1 and f"{tau[:2, i].max():.3g}" in notes[0].get_text()
+    assert not [t for ax in plots.joint_torques(paper_motion).axes for t in ax.texts]

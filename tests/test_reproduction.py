@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 import pinflex
+import pinflex.paper.notes as notes
 import pinflex.paper.reproduction as reproduction
 from pinflex import InputError
 from pinflex.app.cli import main
@@ -70,9 +71,9 @@ def drawn(monkeypatch: pytest.MonkeyPatch) -> list[dict]:
     that writes empty files under the names it would write."""
     calls: list[dict] = []
 
-    def save_figures(motions, folder, labels=None, prefix="", tracking_limit=None):
+    def save_figures(motions, folder, labels=None, prefix="", tracking_limit=None, title=None):
         motions = motions if isinstance(motions, list) else [motions]
-        calls.append({"motions": motions, "labels": labels, "prefix": prefix})
+        calls.append({"motions": motions, "labels": labels, "prefix": prefix, "title": title})
         Path(folder).mkdir(parents=True, exist_ok=True)
         paths = [Path(folder) / f"{prefix}{name}.png" for name in FIGURE_NAMES]
         for path in paths:
@@ -148,6 +149,10 @@ def test_a_case_that_does_not_converge_is_written_and_reported(
         (1, None, "case2_"), (1, None, "case3_"), (1, None, "case4_"),
         (2, ["case 3", "case 4"], "cases1-4_")]
     assert drawn[-1]["motions"] == [quick, quick]
+    # the titles name the case and its weights (the plots add "not converged" themselves)
+    assert drawn[0]["title"] == "Case 2: w_phi 1, w_tau 100, w_v 0.01"
+    assert drawn[-1]["title"].startswith("Cases 3, 4")
+    assert entry["converged"] is False and results["cases"][1]["converged"] is True
 
 
 def test_an_interrupted_run_keeps_the_cases_it_finished(stand_in: dict[int, str], drawn: list[dict],
@@ -428,3 +433,46 @@ def test_reproduce_and_read_problem_are_exported_without_importing_matplotlib() 
     script = ("import sys, pinflex; assert 'matplotlib' not in sys.modules; pinflex.reproduce; "
               "assert 'matplotlib' in sys.modules")
     subprocess.run([sys.executable, "-c", script], check=True, timeout=60)
+
+
+def test_the_end_layers_are_measured() -> None:
+    t = np.linspace(0.0, 3.0, 3001)
+    tau = np.column_stack([np.where(t < 0.01, 2.0, 0.1 * np.sin(t)), 0.05 * np.cos(t)])
+    measures = notes.end_layer_measures(t, tau)
+    assert measures["duration_s"] == 3.0
+    assert measures["torque_peak_times_s"] == [0.0, 0.0]
+    inside = (t >= notes.END_SHARE * 3.0) & (t <= 3.0 - notes.END_SHARE * 3.0)
+    np.testing.assert_allclose(measures["max_torque_between_ends_Nm"],
+                               np.abs(tau[inside]).max(axis=0))
+
+
+def _entry(k: int, weights: dict, **metrics: object) -> dict:
+    base = {"cost": 1.0, "max_deflection_mm": 4.0, "torque_violation_Nm": [0.0, 0.0, 0.0],
+            "max_torque_Nm": [0.01] * 3, "first_deflection_peak_s": 0.1}
+    return {"case": k, "status": "converged", "weights": weights, "paper": PAPER[k],
+            "metrics": {**base, **metrics}}
+
+
+def test_results_md_explains_end_layers_and_one_problem_from_the_runs_figures() -> None:
+    layers = {"duration_s": 3.0, "torque_peak_times_s": [0.0, 3.0, 0.001],
+              "max_torque_between_ends_Nm": [0.1, 0.1, 0.1]}
+    cases = [_entry(4, {"w_phi": 50, "w_tau": 1, "w_v": 50}, **layers,
+                    torque_violation_Nm=[1.2, 0.4, 1.7]),
+             _entry(1, {"w_phi": 1e3, "w_tau": 1, "w_v": 1e-3}, **layers,   # not speed-dominated
+                    torque_violation_Nm=[0.0, 0.0, 0.01]),
+             _entry(5, {"w_phi": 1, "w_tau": 1, "w_e": 100}, first_deflection_peak_s=0.65),
+             _entry(6, {"w_phi": 100, "w_tau": 1, "w_e": 1}, first_deflection_peak_s=0.65),
+             _entry(7, {"w_phi": 1, "w_tau": 100, "w_e": 1}, first_deflection_peak_s=0.65)]
+    results = {"settings": {"formulation": "constrained"}, "cases": cases}
+    found = notes.notes(results)
+    layer_notes = [n for n in found if "end layers" in n]
+    assert len(layer_notes) == 1 and layer_notes[0].startswith("Case 4")
+    same = [n for n in found if n.startswith("Cases ")]
+    assert len(same) == 1 and same[0].startswith("Cases 5 and 6")      # 7 differs in w_tau
+    assert any("0.65" in n for n in found)                             # the late first peak
+    elastic = notes.notes({**results, "settings": {"formulation": "elastic"}})
+    assert not [n for n in elastic if n.startswith("Cases ")]          # separated there
+    assert len(elastic) == len(found) - 2
+    for entry in cases:
+        entry["status"] = "not converged"
+    assert notes.notes(results) == []                                  # nothing to explain

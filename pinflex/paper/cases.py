@@ -18,7 +18,8 @@ from ..ocp.point_to_point import PointToPoint
 from ..ocp.problem import Problem
 from ..ocp.weights import PathWeights, Weights
 
-__all__ = ["CASES", "FORMULATIONS", "PAPER_DURATION", "PAPER_GOAL", "PAPER_PATH_WEIGHTS",
+__all__ = ["CASES", "FORMULATIONS", "PAPER_DURATION", "PAPER_GIVES_WEIGHTS", "PAPER_GOAL",
+           "PAPER_PATH_WEIGHTS",
            "PAPER_START", "PAPER_START_NUDGE", "PAPER_WEIGHTS", "TRACKING_LIMIT_MM", "paper_case",
            "paper_path"]
 
@@ -42,6 +43,9 @@ PAPER_PATH_WEIGHTS = {
     7: PathWeights(w_phi=1.0, w_tau=100.0, w_e=1.0),
     8: PathWeights(w_phi=1.0, w_tau=14.0, w_e=40.0),
 }
+
+#: The cases whose weights the paper gives (the others' are pinflex's choice).
+PAPER_GIVES_WEIGHTS = (4, 8)
 
 PAPER_START, PAPER_GOAL, PAPER_DURATION = Tip(1.4, 0.0), Tip(1.27, 0.1), 3.0
 

@@ -35,6 +35,8 @@ from ..solvers import solve
 from ..viz.plots import save_figures
 from ..viz.visualisation import export_html
 from .cases import CASES, FORMULATIONS, PAPER_START_NUDGE, TRACKING_LIMIT_MM, paper_case
+from .notes import end_layer_measures
+from .notes import notes as differences
 
 __all__ = ["CASES", "FORMULATIONS", "GROUPS", "PAPER", "PATH_CASES", "reproduce"]
 
@@ -130,7 +132,8 @@ def reproduce(out: str | Path = "pinflex-results", cases: Iterable[int] = CASES,
             say(f"overlay of cases {', '.join(map(str, members))}: figures/{name}_*.png")
             paths = save_figures([solutions[k] for k in members], out / "figures",
                                  labels=[f"case {k}" for k in members], prefix=f"{name}_",
-                                 tracking_limit=1e-3 * TRACKING_LIMIT_MM)
+                                 tracking_limit=1e-3 * TRACKING_LIMIT_MM,
+                                 title=_overlay_title(members, formulation))
             results["overlays"][name] = {"cases": members,
                                          "figures": [_relative(p, out) for p in paths]}
     _write(out, results, begin, complete=True)
@@ -195,6 +198,7 @@ def _case(k: int, arm: object, formulation: str, out: Path, tol: float, html: bo
         return entry, None
     entry["seconds_solve"] = time.perf_counter() - start
     entry["status"] = "converged" if solution.converged else "not converged"
+    entry["converged"] = bool(solution.converged)
     if not solution.converged:
         entry["reason"] = solution.diagnostics.get("failure", "solve reported no reason")
     entry["metrics"] = _metrics(solution)
@@ -202,7 +206,7 @@ def _case(k: int, arm: object, formulation: str, out: Path, tol: float, html: bo
     errors = []
     try:
         figures = save_figures(solution, out / "figures", prefix=f"case{k}_",
-                               tracking_limit=1e-3 * TRACKING_LIMIT_MM)
+                               tracking_limit=1e-3 * TRACKING_LIMIT_MM, title=_case_title(entry))
         files["figures"] = [_relative(p, out) for p in figures]
     except PinflexError as exc:
         errors.append(f"figures: {exc}")
@@ -224,11 +228,25 @@ def _case(k: int, arm: object, formulation: str, out: Path, tol: float, html: bo
     return entry, solution
 
 
+def _case_title(entry: dict) -> str:
+    """"Case k (formulation): w_phi .., w_tau .., ..", the figures' title; "not converged" is
+    the figures' own (pinflex.viz.plots)."""
+    formulation = f" ({entry['formulation']})" if "formulation" in entry else ""
+    weights = ", ".join(f"{name} {value:g}" for name, value in entry.get("weights", {}).items())
+    return f"Case {entry['case']}{formulation}" + (f": {weights}" if weights else "")
+
+
+def _overlay_title(members: Sequence[int], formulation: str) -> str:
+    kind = f" ({formulation})" if set(members) <= set(PATH_CASES) else ""
+    return f"Cases {', '.join(map(str, members))}{kind} overlaid"
+
+
 def _metrics(solution: object) -> dict:
     """``Solution.metrics()``, with the deflection's signed range [min, max] (mm, the paper
     quotes -12.46 mm and -2.7..4.1 mm for cases 5 and 6), its time-averaged |delta| (mm), the
-    time of its first peak (s, the paper's 'first overshoot') and, on a path, the tracking
-    error's excess over the paper's 16 mm bound."""
+    time of its first peak (s, the paper's 'first overshoot'), the torques' peak times and
+    their maxima between the end layers (:func:`pinflex.paper.notes.end_layer_measures`) and,
+    on a path, the tracking error's excess over the paper's 16 mm bound."""
     metrics = solution.metrics()
     if "max_tracking_error_mm" in metrics:
         metrics["tracking_violation_mm"] = max(metrics["max_tracking_error_mm"]
@@ -237,6 +255,7 @@ def _metrics(solution: object) -> dict:
     metrics["deflection_range_mm"] = [float(delta.min()), float(delta.max())]
     metrics["mean_abs_deflection_mm"] = float(np.trapezoid(np.abs(delta), t) / (t[-1] - t[0]))
     metrics["first_deflection_peak_s"] = first_peak(t, delta)
+    metrics.update(end_layer_measures(t, solution.tau))
     return metrics
 
 
@@ -308,6 +327,11 @@ def results_markdown(results: dict) -> str:
         for i, (measure, ours, theirs) in enumerate(_rows(entry)):
             cells = (str(entry["case"]) if i == 0 else "", measure, ours, theirs)
             lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    explained = differences(results)
+    if explained:
+        lines += ["", "## Why pinflex's figures differ from the paper's", "",
+                  *(f"- {note}" for note in explained),
+                  "", "docs/results.md argues each at length."]
     lines += ["", "## Files", ""]
     for entry in results["cases"]:
         files = entry.get("files")

@@ -10,7 +10,15 @@ How the figures read:
 - **colour = motion** (matplotlib's tab10 cycle, in the order given), with a legend from
   ``labels`` (e.g. ``["case 1", "case 2"]``, one per motion; a plain string for one motion).
   Several motions without labels are "motion 1", "motion 2", ...; one gets no motion legend.
-  Where overlaid curves coincide, the earlier motion's is drawn wider and shows as a rim.
+  Where overlaid curves coincide, the earlier motion's is drawn wider and shows as a rim, and
+  a motion whose joint angles follow an earlier one's to 2 % of their span (the paper's cases 3
+  and 4) is drawn dashed on top of it, its legend entry saying on which.
+- **titles**: a motion that did not converge (``converged`` False) puts "not converged" in
+  every panel's title and its legend entry; :func:`save_figures` puts its ``title`` (the case
+  and its weights, say) above each figure.
+- **torques**: where end layers carry spikes far above the rest (case 4's torques peak at
+  1.2-1.8 N m in the first and last 10 ms, against 0.1 N m between), the panel is clipped to
+  the interior's range (and at least the limit's), the clipped peaks noted in the panel.
 - **legend**: in a figure of its own, a row above the panels, where it hides no curve and no
   limit line; inside the axes when drawing into a given ``ax``; in :func:`overview`, one legend
   in the tip path panel.
@@ -40,6 +48,7 @@ time plot, ``"limit"`` for a limit line, ``"elastic tip"``, ``"rigid tip"``, ``"
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -93,6 +102,8 @@ class _Motion:
     label: str | None
     colour: tuple
     width: float  # line width, points
+    converged: bool = True
+    dashes: object = "-"  # line style of its curves: dashed where it lies on an earlier motion
 
     @property
     def n_joints(self) -> int:
@@ -108,7 +119,8 @@ class _Motion:
         return path
 
 
-def _adapt(motion: object, number: int, label: str | None, colour: tuple, width: float) -> _Motion:
+def _adapt(motion: object, number: int, label: str | None, colour: tuple,
+           width: float) -> _Motion:
     """A :class:`_Motion` from a Solution-like or Simulation-like object (``number`` from 1,
     for the messages)."""
     name = f"motion {number}"
@@ -148,8 +160,11 @@ def _adapt(motion: object, number: int, label: str | None, colour: tuple, width:
             raise InputError(f"{name}: {key} has shape {arrays[key].shape}, expected {shape}")
     if desired is not None and not callable(desired):
         desired = None
+    converged = getattr(motion, "converged", True) is not False
+    if not converged and label is not None:
+        label = f"{label} (not converged)"
     return _Motion(arm=arm, desired_tip=desired, is_solution=is_solution, label=label,
-                   colour=colour, width=width, **arrays)
+                   colour=colour, width=width, converged=converged, **arrays)
 
 
 def _is_motion(value: object) -> bool:
@@ -181,8 +196,37 @@ def _prepare(motions: Motions, labels: Sequence[str] | str | None) -> list[_Moti
     # Overlaid motions often coincide (the paper's cases 3 and 4 nearly do): the earlier ones
     # are drawn wider, so that one hidden under a later one still shows as a rim.
     step = 0.0 if len(items) == 1 else min(0.3, 1.0 / (len(items) - 1))
-    return [_adapt(item, k + 1, names[k], _COLOURS[k % len(_COLOURS)],
-                   1.6 + step * (len(items) - 1 - k)) for k, item in enumerate(items)]
+    prepared = [_adapt(item, k + 1, names[k], _COLOURS[k % len(_COLOURS)],
+                       1.6 + step * (len(items) - 1 - k)) for k, item in enumerate(items)]
+    return _mark_coincident(prepared)
+
+
+def _mark_coincident(motions: list[_Motion], share: float = 0.02) -> list[_Motion]:
+    """The motions, each one whose joint angles lie within ``share`` of their span of an earlier
+    motion's (on a common grid of 200 instants) dashed, its label saying on which: a rim alone
+    does not show a curve hidden under another (the paper's case 3 under case 4)."""
+    marked: list[_Motion] = []
+    for k, m in enumerate(motions):
+        for earlier in motions[:k]:
+            if earlier.n_joints == m.n_joints and _coincide(earlier, m, share):
+                label = m.label if m.label is None else f"{m.label} (dashed: on {earlier.label})"
+                m = dataclasses.replace(m, dashes=(0, (3, 2)), label=label)
+                break
+        marked.append(m)
+    return marked
+
+
+def _coincide(a: _Motion, b: _Motion, share: float) -> bool:
+    """Whether the joint angles of ``a`` and ``b`` (rad) differ by less than ``share`` of their
+    span over the common time interval."""
+    start, end = max(a.t[0], b.t[0]), min(a.t[-1], b.t[-1])
+    if end <= start:
+        return False
+    grid = np.linspace(start, end, 200)
+    theta_a = np.column_stack([np.interp(grid, a.t, column) for column in a.theta.T])
+    theta_b = np.column_stack([np.interp(grid, b.t, column) for column in b.theta.T])
+    span = max(float(np.ptp(np.vstack([theta_a, theta_b]), axis=0).max()), 1e-12)
+    return float(np.abs(theta_a - theta_b).max()) < share * span
 
 
 def _same_joints(motions: list[_Motion]) -> int:
@@ -247,10 +291,45 @@ def _time_limits(ax: Axes, motions: list[_Motion]) -> None:
     ax.set_xlim(min(m.t[0] for m in motions), max(m.t[-1] for m in motions))
 
 
+def _zorder(m: _Motion, base: float = 2.0) -> float:
+    """A dashed motion (one on an earlier motion's curve) above the others."""
+    return base if m.dashes == "-" else base + 0.5
+
+
+def _title(ax: Axes, text: str, motions: list[_Motion]) -> None:
+    """The panel's title, saying "not converged" when a motion did not."""
+    failed = [m for m in motions if not m.converged]
+    ax.set_title(text if not failed else f"{text} (not converged)")
+
+
+def _clip_spikes(ax: Axes, motions: list[_Motion], quantity: _Quantity, joints: slice,
+                 limits: list[float], share: float = 0.95) -> None:
+    """Clip ``ax`` to 1.3 times the ``share`` quantile of |values| in time (on a uniform grid:
+    the solver's mesh crowds into the end layers), and at least 1.5 times the largest limit,
+    when the peaks reach beyond 1.5 times that: end-layer spikes (case 4's torques, 1.2-1.8 N m
+    for 10 ms) would otherwise flatten the rest and the 0.06 N m limit to a line. The clipped
+    peak is noted in the panel."""
+    quantiles, peak = [], 0.0
+    for m in motions:
+        values = np.abs(getattr(m, quantity.attribute)[:, joints])
+        grid = np.linspace(m.t[0], m.t[-1], 1000)
+        uniform = np.column_stack([np.interp(grid, m.t, column) for column in values.T])
+        quantiles.append(float(np.quantile(uniform, share)))
+        peak = max(peak, float(values.max()))
+    bound = max(1.3 * max(quantiles), 1.5 * max(limits, default=0.0))
+    if bound <= 0.0 or peak <= 1.5 * bound:
+        return
+    ax.set_ylim(-bound, bound)
+    ax.text(0.5, 0.96, f"clipped: peaks reach ±{peak:.3g} {quantity.unit} at the ends",
+            transform=ax.transAxes, ha="center", va="top", fontsize="small", color="0.25",
+            gid="clipped", bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8})
+
+
 def _motion_handles(motions: list[_Motion]) -> list[Line2D]:
     if all(m.label is None for m in motions):
         return []
-    return [Line2D([], [], color=m.colour, linewidth=2.0, label=m.label) for m in motions]
+    return [Line2D([], [], color=m.colour, linewidth=2.0, linestyle=m.dashes, label=m.label)
+            for m in motions]
 
 
 def _limit_handle(values: list[float], unit: str, scale: float = 1.0, signed: bool = True) -> Line2D:
@@ -298,7 +377,7 @@ def _tip_path(motions: list[_Motion], ax: Axes | None, legend: bool = True) -> F
         ax.plot(m.rigid_tip[:, 0], m.rigid_tip[:, 1], color=m.colour, linestyle="--",
                 linewidth=0.7 * m.width, alpha=0.8, gid="rigid tip", zorder=3)
         ax.plot(m.elastic_tip[:, 0], m.elastic_tip[:, 1], color=m.colour, linewidth=m.width,
-                gid="elastic tip", zorder=4)
+                linestyle=m.dashes, gid="elastic tip", zorder=_zorder(m, 4))
         ax.plot(*m.rigid_tip[0], marker="o", markersize=8, markerfacecolor="white",
                 markeredgecolor=m.colour, markeredgewidth=1.8, linestyle="none", gid="start",
                 zorder=5)
@@ -307,7 +386,7 @@ def _tip_path(motions: list[_Motion], ax: Axes | None, legend: bool = True) -> F
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title("Tip path")
+    _title(ax, "Tip path", motions)
     ax.grid(True, color="0.88", linewidth=0.7)
     ax.set_axisbelow(True)
     if legend:
@@ -338,12 +417,13 @@ def _tip_deflection(motions: list[_Motion], ax: Axes | None, legend: bool = True
     figure, ax, own = _axes_for(ax, 7.5, 3.8)
     ax.axhline(0.0, color="0.6", linewidth=0.8, gid="zero", label="_zero", zorder=1)
     for m in motions:
-        ax.plot(m.t, 1e3 * m.delta, color=m.colour, linewidth=m.width, gid="data", label="_data")
+        ax.plot(m.t, 1e3 * m.delta, color=m.colour, linewidth=m.width, linestyle=m.dashes,
+                zorder=_zorder(m), gid="data", label="_data")
     _style(ax)
     _time_limits(ax, motions)
     ax.set_xlabel("t (s)")
     ax.set_ylabel(r"tip deflection $\delta$ (mm)")
-    ax.set_title("Tip deflection")
+    _title(ax, "Tip deflection", motions)
     if legend:
         _legend(ax, _motion_handles(motions), own)
     return figure
@@ -371,7 +451,8 @@ def _tracking_error(motions: list[_Motion], ax: Axes | None, limit: float | None
     figure, ax, own = _axes_for(ax, 7.5, 3.8)
     for m in motions:
         error = np.linalg.norm(m.elastic_tip - m.desired(), axis=1)
-        ax.plot(m.t, 1e3 * error, color=m.colour, linewidth=m.width, gid="data", label="_data")
+        ax.plot(m.t, 1e3 * error, color=m.colour, linewidth=m.width, linestyle=m.dashes,
+                zorder=_zorder(m), gid="data", label="_data")
     handles = _motion_handles(motions)
     if limit is not None:
         _draw_limits(ax, [float(limit)], scale=1e3, signed=False)
@@ -381,7 +462,7 @@ def _tracking_error(motions: list[_Motion], ax: Axes | None, limit: float | None
     ax.set_ylim(bottom=0.0)
     ax.set_xlabel("t (s)")
     ax.set_ylabel(r"tracking error $|p - p_d|$ (mm)")
-    ax.set_title("Tracking error of the elastic tip")
+    _title(ax, "Tracking error of the elastic tip", motions)
     if legend:
         _legend(ax, handles, own)
     return figure
@@ -394,11 +475,12 @@ class _Quantity:
     unit: str
     title: str
     limit: str | None  # the arm's attribute holding the limit
+    clip: bool = False  # clip end-layer spikes (the torques') to the interior's range
 
 
 _ANGLES = _Quantity("theta", r"$\theta_{{{i}}}$", "rad", "Joint angles", None)
 _SPEEDS = _Quantity("dtheta", r"$\dot\theta_{{{i}}}$", "rad/s", "Joint speeds", "velocity_limit")
-_TORQUES = _Quantity("tau", r"$\tau_{{{i}}}$", "N m", "Joint torques", "effort_limit")
+_TORQUES = _Quantity("tau", r"$\tau_{{{i}}}$", "N m", "Joint torques", "effort_limit", clip=True)
 
 
 def joint_angles(motions: Motions, labels: Sequence[str] | None = None, ax: AxesArg = None) -> Figure:
@@ -444,12 +526,16 @@ def _joint_plot(motions: list[_Motion], ax: AxesArg, quantity: _Quantity, legend
     n_joints = _same_joints(motions)
     figure, axes, shared, own = _joint_axes(ax, n_joints, quantity)
     for i, axis in enumerate(axes):
-        style = _JOINT_STYLES[i % len(_JOINT_STYLES)] if shared else "-"
         for m in motions:
+            style = _JOINT_STYLES[i % len(_JOINT_STYLES)] if shared else m.dashes
             axis.plot(m.t, getattr(m, quantity.attribute)[:, i], color=m.colour, linestyle=style,
-                      linewidth=m.width, gid="data", label="_data")
+                      linewidth=m.width, zorder=_zorder(m), gid="data", label="_data")
+        limits = [] if quantity.limit is None else _finite_limits(
+            motions, quantity.limit, None if shared else i)
         if quantity.limit is not None and not (shared and i > 0):
-            _draw_limits(axis, _finite_limits(motions, quantity.limit, None if shared else i))
+            _draw_limits(axis, limits)
+        if quantity.clip and not (shared and i < n_joints - 1):
+            _clip_spikes(axis, motions, quantity, slice(None) if shared else slice(i, i + 1), limits)
         _style(axis)
         _time_limits(axis, motions)
         if not shared:
@@ -460,7 +546,7 @@ def _joint_plot(motions: list[_Motion], ax: AxesArg, quantity: _Quantity, legend
         if axis is not axes[-1] and axis.get_shared_x_axes().joined(axis, axes[-1]):
             axis.tick_params(labelbottom=False)  # stacked panels: one time axis, at the bottom
     axes[-1].set_xlabel("t (s)")
-    axes[0].set_title(quantity.title)
+    _title(axes[0], quantity.title, motions)
     if legend:
         handles = _motion_handles(motions)
         if shared:
@@ -510,19 +596,35 @@ def _stacked(figure: Figure | SubFigure, spec: SubplotSpec, n: int) -> list[Axes
 
 
 # ---------------------------------------------------------------------------- files
+def _head(figure: Figure, title: str) -> None:
+    """Put ``title`` before the panel's own title in a figure with one titled panel (its
+    legend sits above, where a figure title would collide with it), above the panels in one
+    with several (the overview, whose legend is inside a panel)."""
+    titled = [ax for ax in figure.axes if ax.get_title()]
+    if len(titled) == 1:
+        own = titled[0].get_title()
+        titled[0].set_title(f"{title}: {own[:1].lower()}{own[1:]}")
+    else:
+        figure.suptitle(title)
+
+
 FIGURES = ("tip_path", "tip_deflection", "tracking_error", "joint_angles", "joint_speeds",
            "joint_torques", "overview")
 
 
 def save_figures(motions: Motions, folder: str | Path, labels: Sequence[str] | None = None,
-                 prefix: str = "", tracking_limit: float | None = None) -> list[Path]:
+                 prefix: str = "", tracking_limit: float | None = None,
+                 title: str | None = None) -> list[Path]:
     """Write every figure of ``motions`` as ``folder/<prefix><name>.png`` (dpi 120) and return
     the paths, in the order of :data:`FIGURES` (``tracking_error`` only when some motion has a
     desired path, and then for those motions, with the bound ``tracking_limit`` (m) drawn where
-    given). ``folder`` is created if missing. All figures are built before the first is
-    written, so bad input writes nothing."""
+    given). ``title`` (e.g. the case and its weights) heads every figure. ``folder`` is created
+    if missing. All figures are built before the first is written, so bad input writes
+    nothing."""
     if not isinstance(prefix, str):
         raise InputError(f"prefix must be a string, got {type(prefix).__name__}")
+    if title is not None and not isinstance(title, str):
+        raise InputError(f"title must be a string, got {type(title).__name__}")
     prepared = _prepare(motions, labels)
     tracked = [m for m in prepared if m.desired_tip is not None]
     figures: dict[str, Figure] = {
@@ -535,6 +637,9 @@ def save_figures(motions: Motions, folder: str | Path, labels: Sequence[str] | N
     figures["joint_speeds"] = _joint_plot(prepared, None, _SPEEDS)
     figures["joint_torques"] = _joint_plot(prepared, None, _TORQUES)
     figures["overview"] = _overview(prepared, tracking_limit)
+    if title:
+        for figure in figures.values():
+            _head(figure, title)
     folder = Path(folder)
     try:
         folder.mkdir(parents=True, exist_ok=True)
