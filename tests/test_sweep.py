@@ -178,6 +178,7 @@ def test_a_failed_point_is_recorded_and_the_sweep_goes_on(problem, tmp_path, mon
     assert status[0] == ("converged", None)
     assert status[1][0] == "failed" and status[1][1].startswith("RuntimeError: injected failure")
     assert status[2] == ("failed", "injected: not converged")
+    assert [r["converged"] for r in result.records] == [True, False, False]  # explicit, even raised
     assert result.records[2]["warm_start"] and result.records[2]["metrics"]["converged"] is False
     assert not result.converged and [r["index"] for r in result.failed] == [1, 2]
     assert result.pareto == [0]  # only converged points compete

@@ -53,6 +53,7 @@ def _failure(solution: Solution) -> str:
 
 def _record(index: int, weights: dict, status: str, reason: str | None, metrics: dict,
             seconds: float, chain: int, warm: bool, solution: str | None) -> dict:
-    return {"index": index, "weights": dict(weights), "status": status, "reason": reason,
-            "metrics": metrics, "seconds": seconds, "chain": chain, "warm_start": warm,
+    # "converged" beside "status": explicit even where a point raised and has no metrics
+    return {"index": index, "weights": dict(weights), "status": status,
+            "converged": status == "converged", "reason": reason, "metrics": metrics, "seconds": seconds, "chain": chain, "warm_start": warm,
             "solution": solution, "resumed": False}

@@ -20,7 +20,8 @@ class SweepResult:
     """The outcome of :func:`sweep`.
 
     ``records``: one dict per weight set, in the order given (grid: last axis fastest), with
-    ``index``, ``weights`` (dict), ``status`` ("converged" or "failed"), ``reason`` (None or
+    ``index``, ``weights`` (dict), ``status`` ("converged" or "failed"), ``converged`` (bool,
+    the same), ``reason`` (None or
     why it failed), ``metrics`` (the :data:`OBJECTIVES` measures, plus ``converged``,
     ``violates_limits``, ``branch``; empty for a point that raised), ``seconds``, ``chain``,
     ``warm_start`` (whether it started from a neighbour's solution), ``solution`` (the saved
