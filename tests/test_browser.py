@@ -136,3 +136,34 @@ def test_the_canvas_shows_the_arm(opened, tmp_path):
     r, g, b = image[..., 0], image[..., 1], image[..., 2]
     orange = (r > 150) & (g > 50) & (g < r - 50) & (b < g)
     assert orange.sum() > 500, orange.sum()
+
+
+# The corners of the box the page frames (the arm's reach over the motion, at the plane and at
+# the hubs' tops), on the screen in CSS pixels, after the page has framed it for this window.
+FRAMED = """
+pinflexFrame();
+viewer.camera.updateMatrixWorld();
+var frame = JSON.parse(document.getElementById("pinflex-scene").textContent).frame;
+var c = frame.centre, half = frame.half_extent, corners = [];
+[-1, 1].forEach(function (sx) { [-1, 1].forEach(function (sy) { [0, frame.lift].forEach(function (h) {
+  var v = viewer.camera.position.clone().set(c[0] + sx * half[0], c[2] + h, -(c[1] + sy * half[1]));
+  v.project(viewer.camera);
+  corners.push([(v.x + 1) / 2 * window.innerWidth, (1 - v.y) / 2 * window.innerHeight]);
+}); }); });
+return {corners: corners, panel: viewer.gui.domElement.getBoundingClientRect().left,
+        label: document.getElementById("pinflex-label").getBoundingClientRect().bottom,
+        size: [window.innerWidth, window.innerHeight]};
+"""
+
+
+@pytest.mark.parametrize("size", [(1280, 720), (1920, 1080), (800, 600)])
+def test_the_whole_motion_is_framed_clear_of_the_controls(opened, size):
+    opened.set_window_size(*size)
+    found = opened.execute_script(FRAMED)
+    corners = np.array(found["corners"])
+    width, height = found["size"]
+    assert 0.0 <= corners[:, 0].min() and corners[:, 0].max() <= found["panel"] <= width
+    assert found["label"] <= corners[:, 1].min() and corners[:, 1].max() <= height
+    # and it fills the free part: the box spans most of its width or its height
+    spans = np.ptp(corners, axis=0) / [found["panel"], height - found["label"]]
+    assert spans.max() > 0.8, spans

@@ -397,6 +397,12 @@ class _Scene:
         low, high = points.min(axis=0), points.max(axis=0)
         self.centre = np.array([*(0.5 * (low + high)), self.plane_z])
         self.half_size = max(0.5 * float(np.max(high - low)), 0.1 * self.reach) * 1.15
+        # The box the page fits to its window, per axis (x, y of the base), m: the joints' and
+        # the beam's reach over the motion, widened by the drawn hubs and payload; and how far
+        # the hubs' tops stand above the plane, nearer the camera and so drawn larger.
+        drawn = max(_HUB_RADIUS, _PAYLOAD_RADIUS) * self.reach
+        self.half_extent = (np.maximum(0.5 * (high - low), 0.05 * self.reach) + drawn) * 1.04
+        self.lift = 0.5 * _HUB_HEIGHT * self.reach
 
     # ------------------------------------------------------------------ the parts
     def _rigid_links(self) -> None:
@@ -584,6 +590,8 @@ class _Scene:
             "beam_segments": self.segment_paths,
             "desired_path": self.desired_drawn,
             "camera": self.camera(),
+            "frame": {"centre": self.centre.tolist(), "half_extent": self.half_extent.tolist(),
+                      "lift": self.lift},
         }
 
 
@@ -629,7 +637,33 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
   viewer.controls.target.fromArray(camera.target);
   viewer.controls.update();
   viewer.gui.open();   // show meshcat's controls, the animation's play / pause / time among them
+  pinflexFrame();
+  window.addEventListener("resize", pinflexFrame);
 })();
+
+// Frame the motion's box (the arm over the whole motion) in the part of the window that
+// meshcat's control panel (top right, about 245 px wide and most of a small window's height)
+// and the label (top left) leave free: the scale that fits the box there, and the camera moved
+// so that the box's centre shows in the middle of that part; the camera stands back by the
+// hubs' height too, so that their tops, nearer it, fit as well. Looking straight down, screen
+// right is the base's +x and screen up its +y; three.js world is base (x, z, -y).
+function pinflexFrame() {
+  var frame = JSON.parse(document.getElementById("pinflex-scene").textContent).frame;
+  var width = window.innerWidth, height = window.innerHeight, margin = 12;
+  var panel = viewer.gui.domElement.getBoundingClientRect();
+  var label = document.getElementById("pinflex-label").getBoundingClientRect();
+  var right = (panel.width ? width - panel.left : 0) + margin, top = label.bottom + margin;
+  var free = [Math.max(width - right - margin, 0.3 * width), Math.max(height - top - margin, 0.3 * height)];
+  var metresPerPixel = Math.max(2 * frame.half_extent[0] / free[0], 2 * frame.half_extent[1] / free[1]);
+  var distance = frame.lift + 0.5 * metresPerPixel * height / Math.tan(viewer.camera.fov * Math.PI / 360);
+  var shift = [(margin + free[0] / 2) - width / 2, (top + free[1] / 2) - height / 2];   // px
+  var x = frame.centre[0] - shift[0] * metresPerPixel, y = frame.centre[1] + shift[1] * metresPerPixel;
+  var z = frame.centre[2];
+  viewer.camera.position.set(x, z + distance, -y + 1e-3 * distance);
+  viewer.controls.target.set(x, z, -y);
+  viewer.controls.update();
+  viewer.set_dirty && viewer.set_dirty();
+}
 """
 
 

@@ -55,5 +55,6 @@ def _record(index: int, weights: dict, status: str, reason: str | None, metrics:
             seconds: float, chain: int, warm: bool, solution: str | None) -> dict:
     # "converged" beside "status": explicit even where a point raised and has no metrics
     return {"index": index, "weights": dict(weights), "status": status,
-            "converged": status == "converged", "reason": reason, "metrics": metrics, "seconds": seconds, "chain": chain, "warm_start": warm,
-            "solution": solution, "resumed": False}
+            "converged": status == "converged", "reason": reason, "metrics": metrics,
+            "seconds": seconds, "chain": chain, "warm_start": warm, "solution": solution,
+            "resumed": False}
