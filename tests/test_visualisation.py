@@ -440,3 +440,25 @@ def test_the_folder_is_created_and_a_file_replaced(paper_motion, tmp_path):
     pinflex.export_html(paper_motion, target, segments=60)
     assert target.stat().st_size > first
     assert [p.name for p in target.parent.iterdir()] == ["replay.html"]
+
+
+def test_a_failed_solve_says_not_converged_in_the_pages_title(paper_arm, tmp_path):
+    motion = simulated(paper_arm, duration=0.2, samples=21)
+    problem = pinflex.paper_case(4, paper_arm)
+    failed = pinflex.Solution(problem, motion.t, motion.x, np.zeros_like(motion.x),
+                              np.zeros(problem.n_parameters), converged=False)
+    text, manifest, _ = read_page(pinflex.export_html(failed, tmp_path / "failed.html"))
+    assert manifest["converged"] is False
+    assert re.search(r"<title>[^<]*not converged</title>", text)
+    text, manifest, _ = read_page(pinflex.export_html(motion, tmp_path / "motion.html"))
+    assert manifest["converged"] is True and "not converged" not in text
+
+
+def test_the_frame_holds_every_joint_over_the_motion(paper_arm, tmp_path):
+    motion = simulated(paper_arm, duration=0.5, samples=51)
+    _, manifest, _ = read_page(pinflex.export_html(motion, tmp_path / "motion.html"))
+    frame = manifest["frame"]
+    centre, half = np.array(frame["centre"][:2]), np.array(frame["half_extent"])
+    tips = np.vstack([motion.rigid_tip, motion.elastic_tip, [[0.0, 0.0]]])   # the base joint too
+    assert np.all(np.abs(tips - centre) <= half)
+    assert frame["lift"] > 0.0

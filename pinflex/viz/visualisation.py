@@ -138,6 +138,7 @@ class _Motion:
     q: np.ndarray
     dq: np.ndarray | None
     desired_tip: Callable[[np.ndarray], np.ndarray] | None
+    converged: bool = True      # False for a failed solve: the page's title says so
 
 
 def _positive(value: object, name: str) -> float:
@@ -213,7 +214,8 @@ def _read_motion(motion: object) -> _Motion:
                                  f"{dq.shape}")
             _require_finite(dq, "motion.dq")
     desired = getattr(problem, "desired_tip", None)
-    return _Motion(arm, t, q, dq, desired if callable(desired) else None)
+    return _Motion(arm, t, q, dq, desired if callable(desired) else None,
+                   getattr(motion, "converged", True) is not False)
 
 
 def _desired_path(value: object) -> np.ndarray:
@@ -590,6 +592,7 @@ class _Scene:
             "beam_segments": self.segment_paths,
             "desired_path": self.desired_drawn,
             "camera": self.camera(),
+            "converged": self.motion.converged,
             "frame": {"centre": self.centre.tolist(), "half_extent": self.half_extent.tolist(),
                       "lift": self.lift},
         }
@@ -672,11 +675,13 @@ def _page(scene: _Scene) -> str:
     encoded = [base64.b64encode(c).decode("ascii") for c in scene.commands()]
     mag = scene.options.magnification
     deflection = "deflection to scale" if mag == 1.0 else f"deflection x{mag:g}"
-    title = f"pinflex: {scene.name}, {scene.duration:.4g} s, {deflection}"
+    failed = "" if scene.motion.converged else ", not converged"
+    title = f"pinflex: {scene.name}, {scene.duration:.4g} s, {deflection}{failed}"
     legend = ("links grey, flexible link orange, payload red; tip trace yellow"
               + ("" if mag == 1.0 else " (magnified), true elastic tip white")
               + ("; desired path green" if scene.desired_drawn else ""))
-    label = (f"<b>{html.escape(scene.name)}</b> &middot; {scene.duration:.4g} s from t = "
+    label = (f"<b>{html.escape(scene.name)}</b>{'' if scene.motion.converged else ' (not converged)'}"
+             f" &middot; {scene.duration:.4g} s from t = "
              f"{scene.motion.t[0]:.4g} s, {scene.options.fps:g} fps ({len(scene.keys)} frames) "
              f"&middot; beam {html.escape(deflection)} &middot; {html.escape(legend)}")
     manifest = json.dumps(scene.manifest()).replace("</", "<\\/")
