@@ -230,7 +230,8 @@ def test_reproduce_results_json_has_the_metrics(reproduced: tuple[Path, int, str
     assert entry["case"] == 4 and entry["status"] == "converged"
     assert entry["weights"] == {"w_phi": 50.0, "w_tau": 1.0, "w_v": 50.0}
     saved = pinflex.load_solution(folder / "case4")
-    extra = ("deflection_range_mm", "mean_abs_deflection_mm", "first_deflection_peak_s")
+    extra = ("deflection_range_mm", "mean_abs_deflection_mm", "first_deflection_peak_s",
+             "duration_s", "torque_peak_times_s", "max_torque_between_ends_Nm")
     assert {k: v for k, v in entry["metrics"].items() if k not in extra} == json.loads(
         json.dumps(saved.metrics()))
     assert max(np.abs(entry["metrics"]["deflection_range_mm"])) == pytest.approx(

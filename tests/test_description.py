@@ -13,7 +13,9 @@ import pytest
 import yourdfpy
 from lxml import etree
 
+import pinflex
 from pinflex import ArmParameters, FlexibleArm, ModelError, bundled_model, write_urdf
+from pinflex.app.cli import main
 from pinflex.model.description import build_urdf, read_flexible_link
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -352,3 +354,20 @@ def test_visual_geometry_builds_a_scene_that_spans_the_arm(name: str) -> None:
     assert urdf.scene.bounds[1][0] == pytest.approx(reach + 0.025, abs=1e-9)
     urdf.update_cfg({f"joint{i}": 0.0 for i in range(2, n + 1)} | {"joint1": np.pi / 2})
     assert urdf.scene.bounds[1][1] == pytest.approx(reach + 0.025, abs=1e-9)
+
+
+def test_loading_an_arm_needs_no_yourdfpy() -> None:
+    # yourdfpy (and the trimesh[easy] it pulls) is the extra pinflex[urdf]: only writing needs it
+    script = ("import sys, pinflex; pinflex.load_paper_arm(); "
+              "print(sorted({'yourdfpy', 'trimesh'} & set(sys.modules)))")
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    assert run.stdout.strip() == "[]"
+
+
+def test_writing_without_yourdfpy_says_which_extra(monkeypatch, tmp_path, capsys) -> None:
+    monkeypatch.setitem(sys.modules, "yourdfpy", None)                # import yourdfpy fails
+    with pytest.raises(pinflex.PinflexError, match=r"pinflex\[urdf\]"):
+        write_urdf(ArmParameters.from_toml(PAPER_TABLE), tmp_path / "arm.urdf")
+    assert main(["urdf", str(PAPER_TABLE), "-o", str(tmp_path / "arm.urdf")]) == 2
+    assert "pinflex[urdf]" in capsys.readouterr().err
+    assert not (tmp_path / "arm.urdf").exists()

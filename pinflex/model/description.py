@@ -30,12 +30,16 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
-import yourdfpy
 from lxml import etree
 
-from ..errors import ModelError
+from ..errors import ModelError, PinflexError
+
+if TYPE_CHECKING:
+    import yourdfpy
 from .beam import EulerBernoulliBeam
 
 __all__ = [
@@ -237,12 +241,25 @@ def _origin(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
     return transform
 
 
+def _yourdfpy() -> ModuleType:
+    """yourdfpy, which only writing a URDF needs: an extra (``pip install "pinflex[urdf]"``),
+    as it pulls trimesh[easy] (embreex, networkx, shapely, manifold3d, ...: 27 packages, about
+    95 MB) that loading an arm, solving and drawing never use."""
+    try:
+        import yourdfpy
+    except ImportError:
+        raise PinflexError('writing a URDF needs yourdfpy: pip install "pinflex[urdf]"') from None
+    return yourdfpy
+
+
 def _material(name: str, rgba: tuple[float, ...]) -> yourdfpy.Material:
+    yourdfpy = _yourdfpy()
     return yourdfpy.Material(name=name, color=yourdfpy.Color(rgba=np.array(rgba)))
 
 
 def build_urdf(params: ArmParameters) -> yourdfpy.URDF:
     """The arm as a yourdfpy URDF (without the ``<pinflex>`` element, which yourdfpy cannot hold)."""
+    yourdfpy = _yourdfpy()
     links = [yourdfpy.Link(name="base_link", visuals=[yourdfpy.Visual(
         name="base", origin=_origin(z=-0.03),
         geometry=yourdfpy.Geometry(cylinder=yourdfpy.Cylinder(radius=0.05, length=0.02)),
@@ -318,7 +335,9 @@ def pinflex_element(params: ArmParameters) -> etree._Element:
 
 
 def write_urdf(params: ArmParameters, path: str | Path) -> Path:
-    """Write the arm's URDF, with its ``<pinflex>`` element, and check it with yourdfpy."""
+    """Write the arm's URDF, with its ``<pinflex>`` element, and check it with yourdfpy (the
+    extra ``pinflex[urdf]``; a :class:`pinflex.PinflexError` says so when it is missing)."""
+    yourdfpy = _yourdfpy()
     urdf = build_urdf(params)
     if not urdf.validate():
         raise ModelError(f"yourdfpy refuses the generated URDF: {urdf.errors}")
