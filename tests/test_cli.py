@@ -585,3 +585,16 @@ def test_module_entry_point_user_error(tmp_path: Path) -> None:
     assert result.returncode == 2
     assert result.stdout == ""
     assert result.stderr.splitlines() == [f"pinflex model: error: URDF file not found: {path}"]
+
+
+def test_solve_notes_the_limits_the_motion_exceeds(capsys: pytest.CaptureFixture[str],
+                                                   monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+                                                   solved: tuple[Path, int, str, str]) -> None:
+    good = pinflex.load_solution(solved[0] / "small")               # case 4: torques beyond 0.06
+    monkeypatch.setattr(cli, "solve", lambda problem, tol, branches, progress, guess: good)
+    status = main(["solve", str(small_problem(tmp_path)), "--out", str(tmp_path / "out"),
+                   "--no-html"])
+    out, _ = capsys.readouterr()
+    assert status == 0
+    assert good.limit_violations()["torque"].max() > 0.0
+    assert f"note: the motion {good.limit_notice()}" in out.splitlines()

@@ -65,3 +65,41 @@ def test_save_and_load_give_the_same_solution(solution, tmp_path):
     assert loaded.problem.weights == solution.problem.weights
 
 
+
+
+def _drawn(problem: pinflex.Problem, theta: np.ndarray, dtheta: np.ndarray) -> pinflex.Solution:
+    """A Solution (not an optimum) with the given joint angles and speeds, (n_t, N), modes at rest."""
+    arm = problem.arm
+    x = np.zeros((len(theta), arm.nx))
+    x[:, :arm.n_joints], x[:, arm.nq:arm.nq + arm.n_joints] = theta, dtheta
+    return pinflex.Solution(problem, np.linspace(0.0, problem.duration, len(theta)), x,
+                            np.zeros_like(x), np.zeros(problem.n_parameters), converged=True)
+
+
+def test_speeds_beyond_the_urdfs_limit_are_violations_and_noticed(problem):
+    limit = problem.arm.velocity_limit                                  # the URDF's 0.5 rad/s
+    speeds = np.zeros((11, 3))
+    speeds[5, 1] = limit[1] + 0.3
+    beyond = _drawn(problem, np.zeros((11, 3)), speeds)
+    np.testing.assert_allclose(beyond.metrics()["speed_violation_rad_s"], [0.0, 0.3, 0.0])
+    assert "joint 2 by 0.3 rad/s" in beyond.limit_notice()
+    assert "joint 1" not in beyond.limit_notice()
+    within = _drawn(problem, np.zeros((11, 3)), 0.5 * speeds)
+    assert within.metrics()["speed_violation_rad_s"] == [0.0, 0.0, 0.0]
+    assert "speed" not in (within.limit_notice() or "")
+
+
+def test_angles_of_continuous_joints_are_reported_wrapped(one_link_arm, paper_arm, problem):
+    assert one_link_arm.continuous.tolist() == [True]                  # no <limit> in its URDF
+    assert paper_arm.continuous.tolist() == [False, False, False]      # revolute, +-2 pi
+    np.testing.assert_allclose(one_link_arm.wrap_angles([1.5 * np.pi, -np.pi, np.pi, 0.5]),
+                               [-0.5 * np.pi, np.pi, np.pi, 0.5])
+    np.testing.assert_allclose(paper_arm.wrap_angles([4.0, -4.0, 0.1]), [4.0, -4.0, 0.1])
+    turning = pinflex.PointToPoint(one_link_arm, pinflex.Joints(7.0), pinflex.Joints(4.0), 1.0,
+                                   pinflex.Weights(1.0, 1.0, 1.0))
+    theta = np.linspace(7.0, 4.0, 11)[:, None]
+    metrics = _drawn(turning, theta, np.full_like(theta, -3.0)).metrics()
+    assert metrics["initial_joint_angles_rad"] == pytest.approx([7.0 - 2 * np.pi])
+    assert metrics["final_joint_angles_rad"] == pytest.approx([4.0 - 2 * np.pi])
+    bent = _drawn(problem, np.full((11, 3), 4.0), np.zeros((11, 3))).metrics()
+    assert bent["final_joint_angles_rad"] == pytest.approx([4.0, 4.0, 4.0])   # revolute: as is

@@ -123,6 +123,7 @@ class FlexibleArm:
     gravity : (3,) m/s^2         in the base frame
     joint_names : list[str]
     effort_limit, velocity_limit : (N,) from the URDF's <limit> (inf where absent)
+    continuous : (N,) bool       the URDF's continuous joints (reported wrapped: wrap_angles)
     """
 
     def __init__(self, model: pin.Model, beam: EulerBernoulliBeam, flexible_link: str,
@@ -151,6 +152,9 @@ class FlexibleArm:
             pin.SE3(np.eye(3), np.array([beam.length, 0.0, 0.0])), pin.FrameType.OP_FRAME))
         self.effort_limit = np.where(model.effortLimit > 0, model.effortLimit, np.inf)
         self.velocity_limit = np.where(model.velocityLimit > 0, model.velocityLimit, np.inf)
+        # a continuous joint reaches Pinocchio as a revolute one bounded by +-_UNBOUNDED
+        self.continuous = ((model.lowerPositionLimit <= -_UNBOUNDED)
+                           & (model.upperPositionLimit >= _UNBOUNDED))
         self._data = self.create_data()
 
     # ------------------------------------------------------------------ construction
@@ -199,6 +203,13 @@ class FlexibleArm:
                                               else description.gravity, dtype=float), np.zeros(3))
         _check_planar_chain(model, description, str(path))
         return cls(model, beam, description.link, source=str(path))
+
+    def wrap_angles(self, theta: np.ndarray) -> np.ndarray:
+        """Joint angles (..., N) rad with those of the continuous joints wrapped into (-pi, pi]
+        (for reports: a turn more or less is the same pose there), the others as they are."""
+        theta = np.array(theta, dtype=float)
+        wrapped = np.pi - np.mod(np.pi - theta, 2.0 * np.pi)
+        return np.where(self.continuous, wrapped, theta)
 
     def create_data(self) -> ArmData:
         """Fresh buffers for evaluations (one per thread)."""
@@ -712,6 +723,10 @@ def _captured_stderr():
             lines.extend(sink.read().splitlines())
 
 
+#: The position bounds a continuous joint is given as a revolute one (rad): none in effect.
+_UNBOUNDED = 1e10
+
+
 def _continuous_as_revolute(root: etree._Element) -> None:
     """Pinocchio models a continuous joint by (cos, sin); pinflex uses the angle itself."""
     for joint in root.findall("joint"):
@@ -720,8 +735,8 @@ def _continuous_as_revolute(root: etree._Element) -> None:
             limit = joint.find("limit")
             if limit is None:
                 limit = etree.SubElement(joint, "limit", effort="0", velocity="0")
-            limit.set("lower", "-1e10")
-            limit.set("upper", "1e10")
+            limit.set("lower", f"{-_UNBOUNDED:g}")
+            limit.set("upper", f"{_UNBOUNDED:g}")
 
 
 def _check_planar_chain(model: pin.Model, description: FlexibleLinkDescription,

@@ -222,6 +222,9 @@ def _case(k: int, arm: object, formulation: str, out: Path, tol: float, html: bo
         for error in errors:
             report(f"could not write the {error}")
     entry["seconds"] = time.perf_counter() - start
+    notice = solution.limit_notice()
+    if notice:
+        report(f"note: the motion {notice}")
     verdict = ("converged" if solution.converged else f"NOT CONVERGED ({entry['reason']})")
     report(f"{verdict}; solve {entry['seconds_solve']:.1f} s, files "
            f"{entry['seconds'] - entry['seconds_solve']:.1f} s")

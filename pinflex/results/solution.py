@@ -101,6 +101,20 @@ class Solution(TrajectoryMeasures):
                                               np.max(lower - self.theta, axis=0)).clip(0.0)
         return violations
 
+    def limit_notice(self) -> str | None:
+        """One line saying which limits the motion exceeds, by how much on which joint (the
+        URDF's speed and torque limits, the problem's joint limits), or None within them all:
+        for the command line, beside :meth:`limit_violations`' numbers."""
+        parts, violations = [], self.limit_violations()
+        for key, what, unit in (("speed", "the URDF's speed limit", "rad/s"),
+                                ("torque", "the URDF's torque limit", "N m"),
+                                ("joints", "the joint limits", "rad")):
+            excess = violations[key]
+            over = [f"joint {j + 1} by {excess[j]:.3g} {unit}" for j in np.flatnonzero(excess > 0)]
+            if over:
+                parts.append(f"{what} ({', '.join(over)})")
+        return f"exceeds {'; '.join(parts)}" if parts else None
+
     @property
     def hamiltonian_variation(self) -> float:
         """max |H - median H| relative to max(|median H|, J / T): H is constant on an optimum of
@@ -133,7 +147,9 @@ class Solution(TrajectoryMeasures):
             "path_length_m": self.path_length,
             "elastic_path_length_m": self.elastic_path_length,
             "hamiltonian_variation": self.hamiltonian_variation,
-            "final_joint_angles_rad": self.theta[-1].tolist(),
+            # wrapped into (-pi, pi] where the URDF's joint is continuous (the state is not)
+            "initial_joint_angles_rad": self.problem.arm.wrap_angles(self.theta[0]).tolist(),
+            "final_joint_angles_rad": self.problem.arm.wrap_angles(self.theta[-1]).tolist(),
             **self._path_metrics(),
         }
 
