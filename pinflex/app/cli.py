@@ -220,10 +220,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         written.append(export_html(solution, out / f"{path.stem}.html",
                                    magnification=args.magnification))
     print(solution.summary())
+    print(f"wrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
     notice = solution.limit_notice()
     if notice:
         print(f"note: the motion {notice}")
-    print(f"wrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
     if not solution.converged:
         reason = solution.diagnostics.get("failure", "solve reported no reason")
         print(f"pinflex solve: not converged (the files say so): {' '.join(reason.split())}",
