@@ -275,7 +275,8 @@ def test_the_table_of_a_path_case_gives_example_2s_figures(quick: pinflex.Soluti
     """The rows of a path case, the paper's signed deflections and its bounds (stand-in metrics:
     the real ones are the test below)."""
     metrics = {**reproduction._metrics(quick), "max_tracking_error_mm": 17.5,
-               "max_path_deviation_mm": 2e-6, "tracking_violation_mm": 1.5}
+               "max_path_deviation_mm": 2e-6, "tracking_violation_mm": 1.5,
+               "speed_violation_rad_s": [0.0, 0.506, 0.0179]}           # case 8's, constrained
     rows = table_rows(results_markdown(synthetic(5, metrics)))
     assert rows[("5", "delta min, max mm")][1] == "-12.46, –"
     assert rows[("5", "max tracking error mm (elastic tip)")] == ("17.50", "12.7")
@@ -286,6 +287,8 @@ def test_the_table_of_a_path_case_gives_example_2s_figures(quick: pinflex.Soluti
     assert rows[("5", "limit violations (0.06 N m, 16 mm)")] == (
         f"torque {torque} N m; tracking 1.5 mm", "torque 0.028 N m")
     assert ("5", "rigid-tip path cm") not in rows and ("5", "limit violations") not in rows
+    assert rows[("5", "beyond the URDF's speed limit")] == ("speed 0, 0.506, 0.0179 rad/s",
+                                                            "– (no speed bound in example 2)")
     rows = table_rows(results_markdown(synthetic(6, metrics, "elastic")))
     assert rows[("6", "delta min, max mm")][1] == "-2.7, 4.1"
     assert rows[("6", "mean \\|delta\\| mm")] == (f"{metrics['mean_abs_deflection_mm']:.3f}", "1.44")

@@ -412,7 +412,10 @@ def _path_rows(entry: dict, m: dict, paper: dict, pair: Callable) -> list[tuple[
             ("max |tau_i| N m", *pair("max_torque_Nm", _values(4, significant=True), _per_joint)),
             ("limit violations (0.06 N m, 16 mm)",
              _violations(None, m.get("torque_violation_Nm"), m.get("tracking_violation_mm")),
-             _paper_path_violations(paper))]
+             _paper_path_violations(paper)),
+            # example 2 bounds no speed, but the arm's URDF does (0.5 rad/s on the paper arm)
+            ("beyond the URDF's speed limit", _violations(m.get("speed_violation_rad_s"), None),
+             "– (no speed bound in example 2)")]
     if "remark" in paper:
         rows.append(("the paper's remark", "", paper["remark"]))
     return rows
