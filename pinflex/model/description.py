@@ -304,7 +304,6 @@ def build_urdf(params: ArmParameters) -> yourdfpy.URDF:
         joints.append(yourdfpy.Joint(name=f"hub{i}_mount", type="fixed", parent=name,
                                      child=f"hub{i}", origin=_origin()))
         parent, offset = name, link.length
-
     links.append(yourdfpy.Link(
         name="payload",
         inertial=yourdfpy.Inertial(origin=_origin(), mass=params.payload_mass,

@@ -47,6 +47,9 @@ PATH_CASES = GROUPS[1]
 #: The paper's bounds (docs/model.md, sections 5 and 6), to read its own figures against:
 #: torque and speed in example 1, torque and tracking error in example 2.
 PAPER_TORQUE_LIMIT, PAPER_SPEED_LIMIT, PAPER_TRACKING_LIMIT_MM = 0.06, 0.5, TRACKING_LIMIT_MM
+_TRACKING_LIMIT_M = 1e-3 * TRACKING_LIMIT_MM   # the bound drawn in the figures, m
+#: A solved case's status by whether it converged.
+_STATUS = {True: "converged", False: "not converged"}
 
 #: What the paper reports (docs/model.md, section 9), in the units and under the keys of
 #: ``Solution.metrics``; a ``None`` in a per-joint list is a joint the paper gives no figure for,
@@ -132,8 +135,7 @@ def reproduce(out: str | Path = "pinflex-results", cases: Iterable[int] = CASES,
             say(f"overlay of cases {', '.join(map(str, members))}: figures/{name}_*.png")
             paths = save_figures([solutions[k] for k in members], out / "figures",
                                  labels=[f"case {k}" for k in members], prefix=f"{name}_",
-                                 tracking_limit=1e-3 * TRACKING_LIMIT_MM,
-                                 title=_overlay_title(members, formulation))
+                                 tracking_limit=_TRACKING_LIMIT_M, title=_group_title(members, formulation))
             results["overlays"][name] = {"cases": members,
                                          "figures": [_relative(p, out) for p in paths]}
     _write(out, results, begin, complete=True)
@@ -197,8 +199,7 @@ def _case(k: int, arm: object, formulation: str, out: Path, tol: float, html: bo
         report(f"error: {exc}")
         return entry, None
     entry["seconds_solve"] = time.perf_counter() - start
-    entry["status"] = "converged" if solution.converged else "not converged"
-    entry["converged"] = bool(solution.converged)
+    entry.update(converged=bool(solution.converged), status=_STATUS[bool(solution.converged)])
     if not solution.converged:
         entry["reason"] = solution.diagnostics.get("failure", "solve reported no reason")
     entry["metrics"] = _metrics(solution)
@@ -206,7 +207,7 @@ def _case(k: int, arm: object, formulation: str, out: Path, tol: float, html: bo
     errors = []
     try:
         figures = save_figures(solution, out / "figures", prefix=f"case{k}_",
-                               tracking_limit=1e-3 * TRACKING_LIMIT_MM, title=_case_title(entry))
+                               tracking_limit=_TRACKING_LIMIT_M, title=_case_title(entry))
         files["figures"] = [_relative(p, out) for p in figures]
     except PinflexError as exc:
         errors.append(f"figures: {exc}")
@@ -222,8 +223,7 @@ def _case(k: int, arm: object, formulation: str, out: Path, tol: float, html: bo
         for error in errors:
             report(f"could not write the {error}")
     entry["seconds"] = time.perf_counter() - start
-    notice = solution.limit_notice()
-    if notice:
+    if notice := solution.limit_notice():
         report(f"note: the motion {notice}")
     verdict = ("converged" if solution.converged else f"NOT CONVERGED ({entry['reason']})")
     report(f"{verdict}; solve {entry['seconds_solve']:.1f} s, files "
@@ -239,7 +239,7 @@ def _case_title(entry: dict) -> str:
     return f"Case {entry['case']}{formulation}" + (f": {weights}" if weights else "")
 
 
-def _overlay_title(members: Sequence[int], formulation: str) -> str:
+def _group_title(members: Sequence[int], formulation: str) -> str:
     kind = f" ({formulation})" if set(members) <= set(PATH_CASES) else ""
     return f"Cases {', '.join(map(str, members))}{kind} overlaid"
 
