@@ -225,6 +225,9 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                                    magnification=args.magnification))
     print(solution.summary())
     print(f"wrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
+    notice = solution.limit_notice()
+    if notice:
+        print(f"note: the motion {notice}")
     if solution.method == "direct":
         failed = solution.diagnostics["pontryagin_failure"]["reason"]
         print(f"pinflex solve: solved by direct collocation (100 intervals); Pontryagin's solve "

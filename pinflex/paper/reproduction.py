@@ -35,6 +35,8 @@ from ..solvers import solve
 from ..viz.plots import save_figures
 from ..viz.visualisation import export_html
 from .cases import CASES, FORMULATIONS, PAPER_START_NUDGE, TRACKING_LIMIT_MM, paper_case
+from .notes import end_layer_measures
+from .notes import notes as differences
 
 __all__ = ["CASES", "FORMULATIONS", "GROUPS", "PAPER", "PATH_CASES", "reproduce"]
 
@@ -45,6 +47,9 @@ PATH_CASES = GROUPS[1]
 #: The paper's bounds (docs/model.md, sections 5 and 6), to read its own figures against:
 #: torque and speed in example 1, torque and tracking error in example 2.
 PAPER_TORQUE_LIMIT, PAPER_SPEED_LIMIT, PAPER_TRACKING_LIMIT_MM = 0.06, 0.5, TRACKING_LIMIT_MM
+_TRACKING_LIMIT_M = 1e-3 * TRACKING_LIMIT_MM   # the bound drawn in the figures, m
+#: A solved case's status by whether it converged.
+_STATUS = {True: "converged", False: "not converged"}
 
 #: What the paper reports (docs/model.md, section 9), in the units and under the keys of
 #: ``Solution.metrics``; a ``None`` in a per-joint list is a joint the paper gives no figure for,
@@ -130,7 +135,7 @@ def reproduce(out: str | Path = "pinflex-results", cases: Iterable[int] = CASES,
             say(f"overlay of cases {', '.join(map(str, members))}: figures/{name}_*.png")
             paths = save_figures([solutions[k] for k in members], out / "figures",
                                  labels=[f"case {k}" for k in members], prefix=f"{name}_",
-                                 tracking_limit=1e-3 * TRACKING_LIMIT_MM)
+                                 tracking_limit=_TRACKING_LIMIT_M, title=_group_title(members, formulation))
             results["overlays"][name] = {"cases": members,
                                          "figures": [_relative(p, out) for p in paths]}
     _write(out, results, begin, complete=True)
@@ -194,7 +199,7 @@ def _case(k: int, arm: object, formulation: str, out: Path, tol: float, html: bo
         report(f"error: {exc}")
         return entry, None
     entry["seconds_solve"] = time.perf_counter() - start
-    entry["status"] = "converged" if solution.converged else "not converged"
+    entry.update(converged=bool(solution.converged), status=_STATUS[bool(solution.converged)])
     if not solution.converged:
         entry["reason"] = solution.diagnostics.get("failure", "solve reported no reason")
     entry["metrics"] = _metrics(solution)
@@ -202,7 +207,7 @@ def _case(k: int, arm: object, formulation: str, out: Path, tol: float, html: bo
     errors = []
     try:
         figures = save_figures(solution, out / "figures", prefix=f"case{k}_",
-                               tracking_limit=1e-3 * TRACKING_LIMIT_MM)
+                               tracking_limit=_TRACKING_LIMIT_M, title=_case_title(entry))
         files["figures"] = [_relative(p, out) for p in figures]
     except PinflexError as exc:
         errors.append(f"figures: {exc}")
@@ -218,17 +223,33 @@ def _case(k: int, arm: object, formulation: str, out: Path, tol: float, html: bo
         for error in errors:
             report(f"could not write the {error}")
     entry["seconds"] = time.perf_counter() - start
+    if notice := solution.limit_notice():
+        report(f"note: the motion {notice}")
     verdict = ("converged" if solution.converged else f"NOT CONVERGED ({entry['reason']})")
     report(f"{verdict}; solve {entry['seconds_solve']:.1f} s, files "
            f"{entry['seconds'] - entry['seconds_solve']:.1f} s")
     return entry, solution
 
 
+def _case_title(entry: dict) -> str:
+    """"Case k (formulation): w_phi .., w_tau .., ..", the figures' title; "not converged" is
+    the figures' own (pinflex.viz.plots)."""
+    formulation = f" ({entry['formulation']})" if "formulation" in entry else ""
+    weights = ", ".join(f"{name} {value:g}" for name, value in entry.get("weights", {}).items())
+    return f"Case {entry['case']}{formulation}" + (f": {weights}" if weights else "")
+
+
+def _group_title(members: Sequence[int], formulation: str) -> str:
+    kind = f" ({formulation})" if set(members) <= set(PATH_CASES) else ""
+    return f"Cases {', '.join(map(str, members))}{kind} overlaid"
+
+
 def _metrics(solution: object) -> dict:
     """``Solution.metrics()``, with the deflection's signed range [min, max] (mm, the paper
     quotes -12.46 mm and -2.7..4.1 mm for cases 5 and 6), its time-averaged |delta| (mm), the
-    time of its first peak (s, the paper's 'first overshoot') and, on a path, the tracking
-    error's excess over the paper's 16 mm bound."""
+    time of its first peak (s, the paper's 'first overshoot'), the torques' peak times and
+    their maxima between the end layers (:func:`pinflex.paper.notes.end_layer_measures`) and,
+    on a path, the tracking error's excess over the paper's 16 mm bound."""
     metrics = solution.metrics()
     if "max_tracking_error_mm" in metrics:
         metrics["tracking_violation_mm"] = max(metrics["max_tracking_error_mm"]
@@ -237,6 +258,7 @@ def _metrics(solution: object) -> dict:
     metrics["deflection_range_mm"] = [float(delta.min()), float(delta.max())]
     metrics["mean_abs_deflection_mm"] = float(np.trapezoid(np.abs(delta), t) / (t[-1] - t[0]))
     metrics["first_deflection_peak_s"] = first_peak(t, delta)
+    metrics.update(end_layer_measures(t, solution.tau))
     return metrics
 
 
@@ -308,6 +330,11 @@ def results_markdown(results: dict) -> str:
         for i, (measure, ours, theirs) in enumerate(_rows(entry)):
             cells = (str(entry["case"]) if i == 0 else "", measure, ours, theirs)
             lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    explained = differences(results)
+    if explained:
+        lines += ["", "## Why pinflex's figures differ from the paper's", "",
+                  *(f"- {note}" for note in explained),
+                  "", "docs/results.md argues each at length."]
     lines += ["", "## Files", ""]
     for entry in results["cases"]:
         files = entry.get("files")
@@ -385,7 +412,10 @@ def _path_rows(entry: dict, m: dict, paper: dict, pair: Callable) -> list[tuple[
             ("max |tau_i| N m", *pair("max_torque_Nm", _values(4, significant=True), _per_joint)),
             ("limit violations (0.06 N m, 16 mm)",
              _violations(None, m.get("torque_violation_Nm"), m.get("tracking_violation_mm")),
-             _paper_path_violations(paper))]
+             _paper_path_violations(paper)),
+            # example 2 bounds no speed, but the arm's URDF does (0.5 rad/s on the paper arm)
+            ("beyond the URDF's speed limit", _violations(m.get("speed_violation_rad_s"), None),
+             "– (no speed bound in example 2)")]
     if "remark" in paper:
         rows.append(("the paper's remark", "", paper["remark"]))
     return rows
