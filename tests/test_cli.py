@@ -345,7 +345,7 @@ def test_solve_not_converged_exits_1_and_writes_the_files(
         solved: tuple[Path, int, str, str]) -> None:
     good = pinflex.load_solution(solved[0] / "small")
 
-    def solve(problem, tol, branches, progress, guess):
+    def solve(problem, tol, branches, progress, guess, time_limit):
         bad = copy.copy(good)
         bad.converged = False
         bad.diagnostics = {"failure": "the refinement to tol did not converge: test"}
@@ -383,7 +383,7 @@ def test_solve_the_example_is_the_papers_case_4(capsys: pytest.CaptureFixture[st
     """``pinflex solve examples/case4.toml`` solves paper_case(4) (the solve itself is stopped)."""
     seen = []
 
-    def solve(problem, tol, branches, progress, guess):
+    def solve(problem, tol, branches, progress, guess, time_limit):
         seen.append((problem, tol, branches))
         raise pinflex.InputError("stopped by the test")
 
