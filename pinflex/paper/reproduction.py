@@ -21,7 +21,7 @@ goes on; a case is a problem object solved by :func:`pinflex.solve` whatever its
 
 from __future__ import annotations
 
-import json
+import tempfile
 import time
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError, PinflexError
+from ..io.atomic import write_json, write_text
 from ..model.arm import load_paper_arm
 from ..results.solution import json_value
 from ..solvers import solve
@@ -146,8 +147,11 @@ def _write(out: Path, results: dict, begin: float, complete: bool) -> None:
     results["converged"] = not results["not_converged"]
     results["complete"] = complete
     results["seconds"] = time.perf_counter() - begin
-    (out / "results.json").write_text(json.dumps(results, indent=2, default=json_value) + "\n")
-    (out / "results.md").write_text(results_markdown(results))
+    try:
+        write_json(out / "results.json", results, default=json_value)
+        write_text(out / "results.md", results_markdown(results))
+    except OSError as exc:  # the cases' own files are written already
+        raise InputError(f"cannot write the results in {out}: {exc.strerror or exc}") from None
 
 
 def _cases(cases: Iterable[int]) -> tuple[int, ...]:
@@ -198,8 +202,8 @@ def _case(k: int, arm: object, formulation: str, out: Path, tol: float, html: bo
     if not solution.converged:
         entry["reason"] = solution.diagnostics.get("failure", "solve reported no reason")
     entry["metrics"] = _metrics(solution)
-    files = {"solution": [_relative(p, out) for p in _saved(solution, out / f"case{k}")]}
-    errors = []
+    errors: list[str] = []
+    files = {"solution": _saved(solution, out, f"case{k}", errors)}
     try:
         figures = save_figures(solution, out / "figures", prefix=f"case{k}_",
                                tracking_limit=1e-3 * TRACKING_LIMIT_MM)
@@ -251,9 +255,19 @@ def first_peak(t: np.ndarray, values: np.ndarray, share: float = 0.1) -> float |
     return float(t[peaks[0]]) if peaks.size else None
 
 
-def _saved(solution: object, stem: Path) -> list[Path]:
-    npz = solution.save(stem)
-    return [npz, npz.with_suffix(".json")]
+def _saved(solution: object, out: Path, stem: str, errors: list[str]) -> list[str]:
+    """The solution saved as ``out``/``stem`` (.npz and .json); the files, relative to
+    ``out``. If they cannot be written there (a full disk), the work is kept in a new temporary
+    folder instead, said in ``errors``, and the files are its absolute paths."""
+    try:
+        npz = solution.save(out / stem)
+        return [_relative(p, out) for p in (npz, npz.with_suffix(".json"))]
+    except OSError as exc:
+        kept = Path(tempfile.mkdtemp(prefix=f"pinflex-{stem}-"))
+        npz = solution.save(kept / stem)
+        errors.append(f"solution: cannot write {out / stem}.npz ({exc.strerror or exc}); "
+                      f"kept in {kept}")
+        return [str(npz), str(npz.with_suffix(".json"))]
 
 
 def _relative(path: Path, folder: Path) -> str:

@@ -8,6 +8,7 @@ the problem itself, so a loaded solution is the same object as the one that was 
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +17,7 @@ import numpy as np
 from scipy.integrate import cumulative_simpson, simpson
 
 from ..errors import InputError, PinflexError
+from ..io.atomic import atomic_path, write_json
 from ..io.serialisation import problem_from_dict, problem_to_dict
 from ..methods.pontryagin import Pontryagin, Relaxation
 from ..ocp.problem import Problem
@@ -165,18 +167,30 @@ class Solution(TrajectoryMeasures):
     # ------------------------------------------------------------------ files
     def save(self, path: str | Path) -> Path:
         """Write ``path`` (.npz: the arrays) and ``path`` with .json (problem, measures,
-        diagnostics). :func:`load_solution` reads both back."""
+        diagnostics, and the arrays' SHA-256 as ``arrays_sha256``). :func:`load_solution` reads
+        both back. Each file is written whole or not at all (:mod:`pinflex.io.atomic`), the
+        JSON last: a JSON whose digest is not the npz's marks a pair that a kill left half
+        replaced. An :class:`OSError` (a full disk, a read-only folder) propagates."""
         path = Path(path).with_suffix(".npz")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, t=self.t, x=self.x, costate=self.costate,
-                            parameters=self.parameters, u=self.u, tau=self.tau,
-                            delta=self.delta, hamiltonian=self.hamiltonian)
+        # everything that can fail for other reasons than the disk, before the first write
         meta = {"format": FORMAT_VERSION, "problem": problem_to_dict(self.problem),
                 "relaxation": None if self.relaxation is None else self.relaxation.to_dict(),
                 "converged": self.converged, "branch": self.branch, "metrics": self.metrics(),
                 "diagnostics": self.diagnostics}
-        path.with_suffix(".json").write_text(json.dumps(meta, indent=2, default=json_value))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(path) as partial:
+            np.savez_compressed(partial, t=self.t, x=self.x, costate=self.costate,
+                                parameters=self.parameters, u=self.u, tau=self.tau,
+                                delta=self.delta, hamiltonian=self.hamiltonian)
+            meta["arrays_sha256"] = file_digest(partial)
+        write_json(path.with_suffix(".json"), meta, default=json_value)
         return path
+
+
+def file_digest(path: str | Path) -> str:
+    """The SHA-256 of a file's bytes, as hex: what ties a saved solution's JSON to its npz."""
+    with open(path, "rb") as stream:
+        return hashlib.file_digest(stream, "sha256").hexdigest()
 
 
 def load_solution(path: str | Path) -> Solution:

@@ -15,7 +15,6 @@ import multiprocessing
 import threading
 import warnings
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
 import numpy as np
@@ -29,6 +28,7 @@ from ..results.direct_solution import DirectSolution
 from .bvp import probed_solve
 from .continuation import weight_continuation
 from .direct import solve_direct
+from .pool import stop_pool, worker_pool
 from .records import Stage, trial_record
 
 __all__ = ["SEED_INTERVALS", "SEED_ITERATIONS", "branch_candidates", "coarse_solves",
@@ -84,10 +84,15 @@ def in_processes(function: Callable, arguments: list[tuple], workers: int) -> li
         _TASKS[id(key)] = (function, arguments)
     try:
         # the pool forks its workers when the tasks are submitted, after the table has them
-        with ProcessPoolExecutor(min(workers, len(arguments)),
-                                 multiprocessing.get_context("fork")) as pool:
+        pool = worker_pool(min(workers, len(arguments)))
+        try:
             futures = [pool.submit(_task, id(key), k) for k in range(len(arguments))]
-            return [future.result() for future in futures]
+            results = [future.result() for future in futures]
+        except BaseException:
+            stop_pool(pool)  # Ctrl-C: the workers, deaf to it inside IPOPT, are stopped here
+            raise
+        pool.shutdown()
+        return results
     finally:
         with _TASKS_LOCK:
             del _TASKS[id(key)]

@@ -53,6 +53,7 @@ from matplotlib.gridspec import SubplotSpec
 from matplotlib.lines import Line2D
 
 from ..errors import InputError
+from ..io.atomic import atomic_path
 
 __all__ = [
     "joint_angles",
@@ -543,6 +544,10 @@ def save_figures(motions: Motions, folder: str | Path, labels: Sequence[str] | N
     paths = []
     for name, figure in figures.items():
         path = folder / f"{prefix}{name}.png"
-        figure.savefig(path, dpi=DPI)
+        try:
+            with atomic_path(path) as partial:  # a failed write leaves no half image
+                figure.savefig(partial, dpi=DPI)
+        except OSError as exc:
+            raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
         paths.append(path)
     return paths

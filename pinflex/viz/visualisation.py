@@ -35,6 +35,7 @@ from scipy.interpolate import CubicHermiteSpline
 from scipy.spatial.transform import Rotation
 
 from ..errors import InputError, PinflexError
+from ..io.atomic import write_text
 from ..model.arm import FlexibleArm
 
 __all__ = ["export_html"]
@@ -240,13 +241,11 @@ def _write(target: Path, page: str) -> None:
     except OSError as exc:
         raise InputError(f"cannot create the folder {target.parent} for {target.name}: "
                          f"{exc.strerror or exc}") from None
-    # Written beside the target and renamed, so that a failed write leaves no half page.
-    partial = target.with_name(target.name + ".part")
+    # Written beside the target and renamed, so that a failed write leaves no half page (and
+    # the partial's own removal, which fails too on a read-only place, hides nothing).
     try:
-        partial.write_text(page, encoding="utf-8")
-        os.replace(partial, target)
+        write_text(target, page)
     except OSError as exc:
-        partial.unlink(missing_ok=True)
         raise InputError(f"cannot write {target}: {exc.strerror or exc}") from None
 
 

@@ -47,7 +47,7 @@ The package, one concept a module (none imports the package itself):
 
 from __future__ import annotations
 
-import json
+import contextlib
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
@@ -55,16 +55,19 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from ...errors import InputError
+from ...io.atomic import write_json
 from ...io.serialisation import problem_to_dict
 from ...methods.pontryagin import default_workers
 from ...ocp.problem import Problem
+from ...solvers.pool import stop_pool
 from .execution import _own_pool, _solve_chain
 from .execution import _solve_point as _solve_point
 from .files import FORMAT_VERSION as FORMAT_VERSION
 from .files import MANIFEST as MANIFEST
 from .files import POINTS as POINTS
-from .files import RECORDS, _append, _prepare, _saved_since
-from .grid import chains_of, weight_points
+from .files import RECORDS, _append, _prepare, _read_records, _saved_since
+from .grid import _key, chains_of, weight_points
+from .lock import folder_lock
 from .pareto import _pareto, pareto_front
 from .records import DEFAULT_OBJECTIVES, OBJECTIVES, _record
 from .records import point_metrics as point_metrics
@@ -121,12 +124,13 @@ def sweep(problem: Problem, weights: Sequence | Mapping[str, Sequence[float]],
     start = time.perf_counter()
     say = progress or (lambda message: None)
     out_path = None if out is None else Path(out)
-    records = _done_before(out_path, description, points, tol, resume, say)
-    tasks = _tasks(points, chains, records)
-    with _executing(executor, len(tasks), max_workers, problem) as (running, shipped):
-        futures = _submit(running, shipped, tasks, tol, branches, out_path)
-        _gather(futures, records, points, out_path, say, start)
-    return _finish(records, len(points), objectives, out_path, start, description)
+    with contextlib.nullcontext() if out_path is None else folder_lock(out_path):
+        records = _done_before(out_path, description, points, tol, resume, say)
+        tasks = _tasks(points, chains, records)
+        with _executing(executor, len(tasks), max_workers, problem) as (running, shipped):
+            futures = _submit(running, shipped, tasks, tol, branches, out_path)
+            _gather(futures, records, points, out_path, say, start)
+        return _finish(records, len(points), objectives, out_path, start, description)
 
 
 def _checked(problem: Problem, tol: float, objectives: Sequence[str],
@@ -181,8 +185,8 @@ def _executing(executor: Executor | None, n_tasks: int, max_workers: int | None,
                problem: Problem) -> Iterator[tuple[Executor | None, Problem | None]]:
     """The executor that runs the tasks and the problem each task receives. A given one (or
     none, with nothing to do) is left as it is; else this machine's pool, shut down at the end,
-    or at once if interrupted (Ctrl-C) or broken: then the running chains are not waited for,
-    and what they saved is recovered on resume."""
+    or stopped at once if interrupted (Ctrl-C) or broken: its workers are killed (IPOPT in a
+    worker does not see Ctrl-C), and what they saved is recovered on resume."""
     if executor is not None or not n_tasks:
         yield executor, problem
         return
@@ -191,7 +195,7 @@ def _executing(executor: Executor | None, n_tasks: int, max_workers: int | None,
     try:
         yield pool, shipped
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+        stop_pool(pool)
         raise
     pool.shutdown(wait=True)
 
@@ -209,16 +213,15 @@ def _submit(executor: Executor | None, problem: Problem | None, tasks: list[Task
 
 def _gather(futures: dict[Future, list[int]], records: dict[int, dict], points: list[dict],
             out: Path | None, say: Progress, start: float) -> None:
-    """Wait for the chains, taking the records of each as it returns into ``records`` (and
-    ``sweep.jsonl``), and say the progress when it changes."""
+    """Wait for the chains, taking the records of each as it returns into ``records`` (the
+    workers have appended them to ``sweep.jsonl`` point by point), and say the progress when it
+    changes."""
     pending, reported = set(futures), len(records)
     while pending:
         finished, pending = wait(pending, timeout=POLL, return_when=FIRST_COMPLETED)
         for future in finished:
-            for record in _returned(future, futures[future], points):
+            for record in _returned(future, futures[future], points, out):
                 records[record["index"]] = record
-                if out is not None:
-                    _append(out / RECORDS, record)
         # between chains' returns, the solutions the workers have saved tell the progress
         count = len(records) + (0 if out is None else _saved_since(out, records, pending, futures))
         if finished or count != reported:
@@ -227,14 +230,26 @@ def _gather(futures: dict[Future, list[int]], records: dict[int, dict], points: 
             reported = count
 
 
-def _returned(future: Future, indices: list[int], points: list[dict]) -> list[dict]:
-    """The records of a finished task; if the task itself died (a worker lost, say), each of
-    its points failed."""
+def _returned(future: Future, indices: list[int], points: list[dict],
+              out: Path | None) -> list[dict]:
+    """The records of a finished task; if the task itself died (a worker lost, say), those
+    of its points that it recorded in ``sweep.jsonl`` before, and each other one failed (and
+    so recorded)."""
     try:
         return future.result()
     except Exception as exc:
         reason = f"the task failed: {type(exc).__name__}: {exc}"
-        return [_record(i, points[i], "failed", reason, {}, 0.0, -1, False, None) for i in indices]
+    written = {} if out is None else _read_records(out / RECORDS)
+    records = []
+    for i in indices:
+        record = written.get(_key(points[i]))
+        if record is None:
+            record = _record(i, points[i], "failed", reason, {}, 0.0, -1, False, None)
+            if out is not None:
+                with contextlib.suppress(OSError):  # a full disk: solved again on resume
+                    _append(out / RECORDS, record)
+        records.append(dict(record, index=i))
+    return records
 
 
 def _finish(records: dict[int, dict], n: int, objectives: tuple[str, ...], out: Path | None,
@@ -245,6 +260,5 @@ def _finish(records: dict[int, dict], n: int, objectives: tuple[str, ...], out: 
     result = SweepResult(ordered, objectives, _pareto(ordered, objectives), out,
                          time.perf_counter() - start, description.get("kind", "point_to_point"))
     if out is not None:
-        (out / "pareto.json").write_text(json.dumps(
-            {"objectives": list(objectives), "pareto": result.pareto}, indent=2))
+        write_json(out / "pareto.json", {"objectives": list(objectives), "pareto": result.pareto})
     return result

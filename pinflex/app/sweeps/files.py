@@ -6,16 +6,23 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
+import zlib
 from concurrent.futures import Future
 from pathlib import Path
 
 from ...errors import InputError, PinflexError
-from ...results.solution import json_value, load_solution
+from ...io.atomic import is_partial, write_json, write_text
+from ...results.solution import file_digest, json_value, load_solution
 from .grid import _key
 from .records import _failure, _record, point_metrics
 
 FORMAT_VERSION = 1
 MANIFEST, RECORDS, POINTS = "sweep.json", "sweep.jsonl", "points"
+#: What reading a damaged solution can raise: pinflex's own error for it, and the low-level
+#: ones of a truncated or garbled file (a torn zip, a bad deflate stream, bad JSON).
+DAMAGED = (PinflexError, OSError, ValueError, KeyError, TypeError, EOFError,
+           zipfile.BadZipFile, zlib.error)
 
 
 def _point_path(out: str | Path, index: int) -> Path:
@@ -25,28 +32,43 @@ def _point_path(out: str | Path, index: int) -> Path:
 def _prepare(out: Path, description: dict, points: list[dict], tol: float,
              resume: bool) -> dict[int, dict]:
     """Create ``out``, check or write its manifest, and return the points already finished
-    (from the records, and from solutions saved by a chain that never returned)."""
+    (from the records, and from solutions saved by a chain that never returned). A folder that
+    cannot be written is an :class:`InputError` here, before any solve."""
     try:
         (out / POINTS).mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"cannot create the folder {out}: {exc.strerror or exc}") from None
     manifest = {"format": FORMAT_VERSION, "problem": description, "tol": tol, "weights": points}
     manifest_path = out / MANIFEST
-    if resume and manifest_path.is_file():
-        done = _resume(out, description, points, tol)
-        # the grid may have changed: the manifest follows the current one, the records stay
-        manifest_path.write_text(json.dumps(manifest, indent=1, default=json_value))
-        return done
-    manifest_path.write_text(json.dumps(manifest, indent=1, default=json_value))
-    (out / RECORDS).write_text("")
-    for stale in (out / POINTS).glob("point-*"):
-        stale.unlink()
+    try:
+        _remove_partials(out)
+        if resume and manifest_path.is_file():
+            done = _resume(out, description, points, tol)
+            # the grid may have changed: the manifest follows the current one, the records stay
+            write_json(manifest_path, manifest, default=json_value, indent=1)
+            return done
+        write_json(manifest_path, manifest, default=json_value, indent=1)
+        write_text(out / RECORDS, "")
+        for stale in (out / POINTS).glob("point-*"):
+            stale.unlink()
+    except OSError as exc:
+        raise InputError(f"cannot write the sweep's files in {out}: "
+                         f"{exc.strerror or exc}") from None
     return {}
+
+
+def _remove_partials(out: Path) -> None:
+    """The partial files that a killed write left (:mod:`pinflex.io.atomic`), removed."""
+    for folder in (out, out / POINTS):
+        for path in folder.glob(".*"):
+            if is_partial(path):
+                path.unlink(missing_ok=True)
 
 
 def _resume(out: Path, description: dict, points: list[dict], tol: float) -> dict[int, dict]:
     """The points already finished in ``out``, whose manifest must be of the same problem and
-    tolerance; ``sweep.jsonl`` rewritten with the records read and those recovered."""
+    tolerance; ``sweep.jsonl`` rewritten with the records read and those recovered. A record
+    whose solution file is damaged or missing is dropped: that point is solved again."""
     manifest_path, records_path = out / MANIFEST, out / RECORDS
     try:
         old = json.loads(manifest_path.read_text())
@@ -57,36 +79,35 @@ def _resume(out: Path, description: dict, points: list[dict], tol: float) -> dic
         raise InputError(f"{out} holds a sweep of another problem or tolerance; pass "
                          "resume=False (--restart) to replace it, or another folder")
     position = {_key(p): i for i, p in enumerate(points)}
-    previous = _read_records(records_path)
-    # rewritten whole: a line torn by the interruption goes, appends start on a fresh line
-    records_path.write_text("".join(json.dumps(r, default=json_value) + "\n"
-                                    for r in previous.values()))
+    kept = [r for r in _read_records(records_path).values()
+            if not r.get("solution") or _intact(out / r["solution"])]
     done: dict[int, dict] = {}
-    for record in previous.values():
+    for record in kept:
         i = position.get(_key(record["weights"]))
         if i is not None:
             done[i] = dict(record, index=i, resumed=True)
     for i, weights in enumerate(points):
-        if i in done:
-            continue
-        recovered = _recover(out, i, weights)
-        if recovered is not None:
+        if i not in done and (recovered := _recover(out, i, weights)) is not None:
             done[i] = recovered
-            _append(records_path, recovered)
+            kept.append(recovered)
+    # rewritten whole: a line torn by the interruption goes, and so do the records of damaged
+    # points; appends start on a fresh line
+    write_text(records_path, "".join(json.dumps(r, default=json_value) + "\n" for r in kept))
     return done
 
 
 def _recover(out: Path, index: int, weights: dict) -> dict | None:
-    """The record of a point whose solution was saved but whose chain never returned."""
+    """The record of a point whose solution was saved but whose chain never returned; None if
+    there is none, or it is damaged (then the point is solved again)."""
     path = _point_path(out, index)
-    if not (path.with_suffix(".json").is_file() and path.with_suffix(".npz").is_file()):
+    if not _intact(path):
         return None
     try:
         meta = json.loads(path.with_suffix(".json").read_text())
         if _key(meta["problem"]["weights"]) != _key(weights):
             return None
         solution = load_solution(path)
-    except (PinflexError, KeyError, ValueError, OSError):
+    except DAMAGED:
         return None
     status = "converged" if solution.converged else "failed"
     reason = None if solution.converged else _failure(solution)
@@ -95,6 +116,23 @@ def _recover(out: Path, index: int, weights: dict) -> dict | None:
                      str(path.relative_to(out)))
     record["resumed"] = True
     return record
+
+
+def _intact(path: Path) -> bool:
+    """Whether the solution saved at ``path`` (no suffix) is a whole pair: both files there,
+    the JSON readable and, if it holds the npz's digest (:meth:`Solution.save`), the npz's
+    bytes that digest (else the npz's zip members pass their checksums). A kill between the
+    two renames, a truncated or garbled file: False."""
+    npz, meta_path = path.with_suffix(".npz"), path.with_suffix(".json")
+    try:
+        meta = json.loads(meta_path.read_text())
+        digest = meta.get("arrays_sha256")
+        if digest is not None:
+            return file_digest(npz) == digest
+        with zipfile.ZipFile(npz) as archive:
+            return archive.testzip() is None
+    except DAMAGED:
+        return False
 
 
 def _read_records(path: Path) -> dict[tuple, dict]:
@@ -115,10 +153,16 @@ def _read_records(path: Path) -> dict[tuple, dict]:
 
 
 def _append(path: Path, record: dict) -> None:
-    with path.open("a") as stream:
-        stream.write(json.dumps(record, default=json_value) + "\n")
-        stream.flush()
-        os.fsync(stream.fileno())
+    """``record`` appended to ``sweep.jsonl`` as one line, in one write (so that the workers'
+    lines do not interleave), on the disk before this returns. A kill midway tears at most
+    this last line, which :func:`_read_records` skips."""
+    line = (json.dumps(record, default=json_value) + "\n").encode("utf-8")
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+    try:
+        os.write(fd, line)
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def _saved_since(out: Path, records: dict[int, dict], pending: set[Future],

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import InputError
+from ...io.atomic import atomic_path
 from .files import MANIFEST, RECORDS, _read_records
 from .pareto import _pareto, pareto_front
 from .records import DEFAULT_OBJECTIVES, OBJECTIVES
@@ -143,10 +144,12 @@ class SweepResult:
         return bad
 
     def save_plot(self, path: str | Path, **kwargs) -> Path:
-        """:meth:`plot` written to ``path`` (PNG)."""
+        """:meth:`plot` written to ``path`` (PNG), whole or not at all."""
         path = Path(path)
+        figure = self.plot(**kwargs)
         path.parent.mkdir(parents=True, exist_ok=True)
-        self.plot(**kwargs).savefig(path, dpi=120)
+        with atomic_path(path) as partial:
+            figure.savefig(partial, dpi=120)
         return path
 
     def to_dict(self) -> dict:
