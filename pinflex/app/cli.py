@@ -21,10 +21,12 @@ results to stdout.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 import pinocchio as pin
@@ -37,6 +39,8 @@ from ..results.solution import load_solution
 from ..solvers import solve
 from ..solvers.direct import solve_direct
 from ..viz.visualisation import export_html
+from .interruption import INTERRUPTED, interruptible, said
+from .outputs import kept_elsewhere, writable_file, writable_folder
 from .problem_file import read_problem
 
 PROBLEM_FILE_HELP = """\
@@ -133,7 +137,7 @@ def _cmd_model(args: argparse.Namespace) -> int:
 
 def _cmd_urdf(args: argparse.Namespace) -> int:
     params = ArmParameters.from_toml(args.params)
-    out = Path(args.output) if args.output else Path(args.params).with_suffix(".urdf")
+    out = writable_file(Path(args.output) if args.output else Path(args.params).with_suffix(".urdf"))
     write_urdf(params, out)
     print(f"wrote {out} ({len(params.links)} links, flexible '{params.link_names[-1]}')")
     return 0
@@ -151,11 +155,8 @@ def _progress(quiet: bool) -> Callable[[str], None] | None:
 
 
 def _folder(path: Path) -> Path:
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"cannot create the folder {path}: {exc.strerror or exc}") from None
-    return path
+    """An output folder, created and checked writable before the work (:class:`InputError`)."""
+    return writable_folder(path)
 
 
 def _check(args: argparse.Namespace) -> None:
@@ -170,6 +171,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ..paper.reproduction import reproduce  # matplotlib is imported only by the verbs that draw
 
     _check(args)
+    _folder(Path(args.out))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)  # said below, once per case
         results = reproduce(args.out, cases=args.cases, tol=args.tol, html=not args.no_html,
@@ -196,8 +198,6 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
-    from ..viz.plots import save_figures
-
     _check(args)
     path = Path(args.problem)
     problem = read_problem(path)
@@ -214,11 +214,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             guess = direct if direct.converged else None
         solution = solve(problem, tol=args.tol, branches=not args.single_branch,
                          progress=_progress(args.quiet), guess=guess)
-    npz = solution.save(out / path.stem)
-    written = [npz, npz.with_suffix(".json"), *save_figures(solution, out)]
-    if not args.no_html:
-        written.append(export_html(solution, out / f"{path.stem}.html",
-                                   magnification=args.magnification))
+    try:
+        written = _solve_files(solution, out, path.stem, args)
+    except (OSError, PinflexError) as exc:  # the place failed after the check: keep the work
+        raise kept_elsewhere(solution, path.stem, out, exc) from None
     print(solution.summary())
     print(f"wrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
     if not solution.converged:
@@ -227,6 +226,18 @@ def _cmd_solve(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 1
     return 0
+
+
+def _solve_files(solution, out: Path, stem: str, args: argparse.Namespace) -> list[Path]:
+    """What 'pinflex solve' writes in ``out``: the solution, its figures, its animation."""
+    from ..viz.plots import save_figures
+
+    npz = solution.save(out / stem)
+    written = [npz, npz.with_suffix(".json"), *save_figures(solution, out)]
+    if not args.no_html:
+        written.append(export_html(solution, out / f"{stem}.html",
+                                   magnification=args.magnification))
+    return written
 
 
 def _grid_option(text: str) -> tuple[str, list[float]]:
@@ -345,7 +356,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
             raise
         raise InputError(f"{path} is not a pinflex solution (or of another version): "
                          f"{type(exc).__name__}: {exc}") from None
-    out = Path(args.output) if args.output else path.with_suffix(".html")
+    out = writable_file(Path(args.output) if args.output else path.with_suffix(".html"))
     page = export_html(solution, out, magnification=args.magnification, fps=args.fps)
     verdict = "" if solution.converged else "; the solution did NOT converge"
     print(f"wrote {page} ({solution.t[-1] - solution.t[0]:g} s at {args.fps:g} fps, deflection "
@@ -377,8 +388,16 @@ def _case_list(text: str) -> tuple[int, ...]:
     return tuple(cases)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser, whose errors are one line (its own print the usage first) and exit
+    with status 2; the subcommands' parsers are of this class too."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see {self.prog} -h)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="pinflex",
         description="Dynamics and optimal trajectories of flexible redundant planar arms.")
     parser.add_argument("--version", action="version",
@@ -516,15 +535,29 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    interrupted = f"pinflex {args.command}: interrupted"
     try:
-        return args.run(args)
+        with interruptible(interrupted):
+            status = args.run(args)
+            sys.stdout.flush()  # a reader gone shows here, where it is handled, not at the exit
+            return status
     except PinflexError as exc:
         message = " ".join(str(exc).split())  # one line, whatever the exception holds
         print(f"pinflex {args.command}: error: {message}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # the reader of stdout has gone (pinflex model | head -3): nothing more to say to it,
+        # and nothing to say about it; stdout on /dev/null, so that the exit's flush is quiet
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except OSError as exc:  # a place that failed after the checks (a disk full meanwhile)
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"pinflex {args.command}: error: cannot use{where}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
-        print(f"pinflex {args.command}: interrupted", file=sys.stderr)
-        return 130
+        said(interrupted)
+        return INTERRUPTED
 
 
 if __name__ == "__main__":
