@@ -561,7 +561,8 @@ def test_usage_errors_exit_2(capsys: pytest.CaptureFixture[str], argv: list[str]
         main(argv)
     assert info.value.code == 2
     out, err = capsys.readouterr()
-    assert out == "" and "usage: pinflex" in err
+    # one line, naming the command (argparse's own print the whole usage first)
+    assert out == "" and len(err.splitlines()) == 1 and err.startswith("pinflex")
 
 
 def test_version(capsys: pytest.CaptureFixture[str]) -> None:

@@ -4,6 +4,7 @@ after it all the same (the disk filled up meanwhile)."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from pathlib import Path
@@ -14,10 +15,15 @@ __all__ = ["kept_elsewhere", "writable_file", "writable_folder"]
 
 
 def writable_folder(folder: Path) -> Path:
-    """``folder``, created if missing, once a probe file could be written in it and removed;
-    :class:`InputError` naming it otherwise (read-only, full, a file in the way)."""
+    """``folder`` once a probe file could be written in it and removed (:class:`InputError`
+    naming it otherwise: read-only, full, a file in the way). The folders it had to create for
+    that are removed again, so that a command stopped by bad input afterwards leaves none."""
+    missing = [p for p in (folder, *folder.parents) if not p.exists()]
     try:
         folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the folder {folder}: {exc.strerror or exc}") from None
+    try:
         fd, probe = tempfile.mkstemp(prefix=".pinflex-probe-", dir=folder)
         try:
             os.write(fd, b"probe")  # a full disk refuses the bytes, not the name
@@ -26,6 +32,10 @@ def writable_folder(folder: Path) -> Path:
             os.unlink(probe)
     except OSError as exc:
         raise InputError(f"cannot write in the folder {folder}: {exc.strerror or exc}") from None
+    finally:
+        for created in missing:  # deepest first
+            with contextlib.suppress(OSError):
+                created.rmdir()
     return folder
 
 
