@@ -21,17 +21,25 @@ Design:
   solution saved under ``out`` names its arm by the URDF's path, so a cluster's workers need that
   file at the same path.
 - **Files** (when ``out`` is given): ``sweep.json`` (the problem, the tolerance, the weight
-  sets), ``sweep.jsonl`` (one JSON record per finished point, appended as its chain returns,
-  flushed) and ``points/point-<index>.npz/.json`` (each solution, :meth:`Solution.save`, written
-  by the worker as soon as the point is solved: the workers must see ``out``, as on one machine
-  or a shared file system). On resume, a point with a record in ``sweep.jsonl``, or a saved
-  solution from a chain that was interrupted before it returned, is not solved again, and a
-  chain resumed part-way warm-starts from its last saved solution.
+  sets), ``sweep.jsonl`` (one JSON record per finished point, appended by the worker as the
+  point finishes, one write and on the disk before the next point starts) and
+  ``points/point-<index>.npz/.json`` (each solution, :meth:`Solution.save`, written atomically by
+  the worker as soon as the point is solved: the workers must see ``out``, as on one machine or
+  a shared file system), and ``sweep.lock`` (:mod:`.lock`: one sweep at a time in a folder, a
+  second one refused with an :class:`InputError` naming the holder's pid). On resume, a point
+  with a record in ``sweep.jsonl``, or a saved solution from a chain that was interrupted before
+  it returned, is not solved again, unless its files are damaged (truncated, garbled, one of the
+  pair missing or not the other's: then it is solved again, and warm-starts nothing); a chain
+  resumed part-way warm-starts from its last saved solution.
+- **Interruptions.** Ctrl-C stops this machine's pool at once (its workers are killed: IPOPT in
+  a worker does not see the signal), and a killed sweep's workers die with it
+  (:mod:`pinflex.solvers.pool`); what was finished is kept.
 - **Names.** ``pinflex.sweep`` is the function, this package ``pinflex.app.sweeps``:
   ``from pinflex.app.sweeps import pareto_front, load_sweep``.
 - **Failures.** A point that does not converge or raises is recorded with ``status`` "failed"
   and its ``reason``; the sweep goes on, and the chain's next point warm-starts from the last
-  converged one.
+  converged one. A solution that cannot be written (a full disk) fails its point with the
+  system's reason, and its record names the file it lacks, so that a resume solves it again.
 
 The package, one concept a module (none imports the package itself):
 
@@ -39,6 +47,7 @@ The package, one concept a module (none imports the package itself):
 - :mod:`.records`: the measures of one point (:data:`OBJECTIVES`, :func:`point_metrics`) and its
   record;
 - :mod:`.files`: the manifest, ``sweep.jsonl``, the saved solutions, resume and recovery;
+- :mod:`.lock`: one sweep at a time in a folder;
 - :mod:`.execution`: one chain solved in a worker, and this machine's pool;
 - :mod:`.pareto`: the Pareto set (:func:`pareto_front`);
 - :mod:`.result`: :class:`SweepResult` and :func:`load_sweep`;
