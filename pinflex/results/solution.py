@@ -8,6 +8,7 @@ the problem itself, so a loaded solution is the same object as the one that was 
 
 from __future__ import annotations
 
+import hashlib
 import json
 import zipfile
 import zlib
@@ -18,6 +19,7 @@ import numpy as np
 from scipy.integrate import cumulative_simpson, simpson
 
 from ..errors import InputError, PinflexError
+from ..io.atomic import atomic_path, write_json
 from ..io.serialisation import problem_from_dict, problem_to_dict
 from ..methods.pontryagin import Pontryagin, Relaxation
 from ..ocp.problem import Problem
@@ -213,20 +215,41 @@ class Solution(TrajectoryMeasures):
     # ------------------------------------------------------------------ files
     def save(self, path: str | Path) -> Path:
         """Write ``path`` (.npz: the arrays) and ``path`` with .json (problem, measures,
-        diagnostics). :func:`load_solution` reads both back."""
-        path = Path(path).with_suffix(".npz")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, t=self.t, x=self.x, costate=self.costate,
-                            parameters=self.parameters, u=self.u, tau=self.tau,
-                            delta=self.delta, hamiltonian=self.hamiltonian,
-                            **({} if self.controls is None else {"controls": self.controls}))
+        diagnostics, and the arrays' SHA-256 as ``arrays_sha256``). :func:`load_solution` reads
+        both back. Each file is written whole or not at all (:mod:`pinflex.io.atomic`), the
+        JSON last: a JSON whose digest is not the npz's marks a pair that a kill left half
+        replaced. An :class:`OSError` (a full disk, a read-only folder) propagates."""
+        path = npz_path(path)
+        # everything that can fail for other reasons than the disk, before the first write
         meta = {"format": FORMAT_VERSION, "problem": problem_to_dict(self.problem),
                 "relaxation": None if self.relaxation is None else self.relaxation.to_dict(),
                 "converged": self.converged, "method": self.method, "branch": self.branch,
                 "metrics": self.metrics(),
                 "diagnostics": self.diagnostics}
-        path.with_suffix(".json").write_text(json.dumps(meta, indent=2, default=json_value))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(path) as partial:
+            np.savez_compressed(partial, t=self.t, x=self.x, costate=self.costate,
+                                parameters=self.parameters, u=self.u, tau=self.tau,
+                                delta=self.delta, hamiltonian=self.hamiltonian,
+                                **({} if self.controls is None else {"controls": self.controls}))
+            meta["arrays_sha256"] = file_digest(partial)
+        write_json(path.with_suffix(".json"), meta, default=json_value)
         return path
+
+
+def npz_path(path: str | Path) -> Path:
+    """A solution's array file: ``path`` with .npz in place of .npz or .json, else after its
+    name (so that "run-0.05" is "run-0.05.npz", not "run-0.npz")."""
+    path = Path(path)
+    if path.suffix in (".npz", ".json"):
+        return path.with_suffix(".npz")
+    return path.with_name(path.name + ".npz")
+
+
+def file_digest(path: str | Path) -> str:
+    """The SHA-256 of a file's bytes, as hex: what ties a saved solution's JSON to its npz."""
+    with open(path, "rb") as stream:
+        return hashlib.file_digest(stream, "sha256").hexdigest()
 
 
 def load_solution(path: str | Path) -> Solution:
@@ -235,7 +258,7 @@ def load_solution(path: str | Path) -> Solution:
     A file that is missing, truncated or not what :meth:`Solution.save` writes (arrays of
     inconsistent shapes, times that do not increase, non-finite values in a converged solution)
     is an :class:`~pinflex.errors.InputError` naming the file and the defect."""
-    path = Path(path).with_suffix(".npz")
+    path = npz_path(path)
     meta_path = path.with_suffix(".json")
     if not path.is_file() or not meta_path.is_file():
         raise InputError(f"no saved solution at {path} (needs {path.name} and {meta_path.name})")
