@@ -592,7 +592,7 @@ def test_solve_notes_the_limits_the_motion_exceeds(capsys: pytest.CaptureFixture
                                                    monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
                                                    solved: tuple[Path, int, str, str]) -> None:
     good = pinflex.load_solution(solved[0] / "small")               # case 4: torques beyond 0.06
-    monkeypatch.setattr(cli, "solve", lambda problem, tol, branches, progress, guess: good)
+    monkeypatch.setattr(cli, "solve", lambda problem, tol, branches, progress, guess, time_limit: good)
     status = main(["solve", str(small_problem(tmp_path)), "--out", str(tmp_path / "out"),
                    "--no-html"])
     out, _ = capsys.readouterr()
