@@ -407,16 +407,9 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see {self.prog} -h)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
-        prog="pinflex",
-        description="Dynamics and optimal trajectories of flexible redundant planar arms.")
-    parser.add_argument("--version", action="version",
-                        version=f"pinflex {__import__('pinflex').__version__} (pinocchio "
-                                f"{pin.__version__})")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
-    rep = sub.add_parser(
+def _reproduce_verb(sub: argparse._SubParsersAction) -> None:
+    """``pinflex reproduce``."""
+    parser = sub.add_parser(
         "reproduce", help="solve the paper's cases and compare them with its figures",
         description="Solve the paper's cases (1-4 point to point, 5-8 the path problem) into one "
                     "folder: each case's solution (case<k>.npz/.json), its figures "
@@ -424,59 +417,65 @@ def build_parser() -> argparse.ArgumentParser:
                     "per case, results.json with each case's measures and results.md with them "
                     "beside the paper's. A case whose problem cannot be built is recorded as not "
                     "available. Progress on stderr; exit status 1 if a case did not converge.")
-    rep.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
-                     help=f"folder to write (created; default ./{DEFAULT_OUT})")
-    rep.add_argument("--cases", type=_case_list, default=PAPER_CASES, metavar="LIST",
-                     help="the cases to solve, e.g. 1,2,4 or 1-4 (default: all, 1-8)")
-    rep.add_argument("--tol", type=float, default=1e-6,
-                     help="solve_bvp tolerance of the final solve (default 1e-6)")
-    rep.add_argument("--modes", type=int, default=None, metavar="M",
-                     help="assumed modes of the paper arm's beam (default: the bundled arm's 2)")
-    rep.add_argument("--formulation", choices=FORMULATIONS, default="constrained",
-                     help="of the path cases 5-8: 'constrained', the paper's (the rigid tip held "
-                          "on the path, from 0.05 rad along the arc: its start is singular), or "
-                          "'elastic' (the elastic tip tracked in the cost, no constraint); "
-                          "default constrained")
-    rep.add_argument("--no-html", action="store_true", help="write no HTML animations")
-    rep.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
-                     help=f"deflection magnification in the animations (default "
-                          f"{DEFAULT_MAGNIFICATION:g})")
-    rep.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
-    rep.set_defaults(run=_cmd_reproduce)
+    parser.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
+                        help=f"folder to write (created; default ./{DEFAULT_OUT})")
+    parser.add_argument("--cases", type=_case_list, default=PAPER_CASES, metavar="LIST",
+                        help="the cases to solve, e.g. 1,2,4 or 1-4 (default: all, 1-8)")
+    parser.add_argument("--tol", type=float, default=1e-6,
+                        help="solve_bvp tolerance of the final solve (default 1e-6)")
+    parser.add_argument("--modes", type=int, default=None, metavar="M",
+                        help="assumed modes of the paper arm's beam (default: the bundled arm's 2)")
+    parser.add_argument("--formulation", choices=FORMULATIONS, default="constrained",
+                        help="of the path cases 5-8: 'constrained', the paper's (the rigid tip held "
+                             "on the path, from 0.05 rad along the arc: its start is singular), or "
+                             "'elastic' (the elastic tip tracked in the cost, no constraint); "
+                             "default constrained")
+    parser.add_argument("--no-html", action="store_true", help="write no HTML animations")
+    parser.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
+                        help=f"deflection magnification in the animations (default "
+                             f"{DEFAULT_MAGNIFICATION:g})")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    parser.set_defaults(run=_cmd_reproduce)
 
-    sol = sub.add_parser(
+
+def _solve_verb(sub: argparse._SubParsersAction) -> None:
+    """``pinflex solve``."""
+    parser = sub.add_parser(
         "solve", help="solve a problem described in a TOML file",
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=PROBLEM_FILE_HELP,
         description="Solve the optimal-control problem described in PROBLEM.toml and write the\n"
                     "solution (.npz/.json), its figures (.png) and an HTML animation. Exit status\n"
                     "1 if the solve did not converge (the files are written all the same and say\n"
                     "so), 2 for an error in the file.")
-    sol.add_argument("problem", metavar="PROBLEM.toml", help="the problem file")
-    sol.add_argument("--out", metavar="DIR",
-                     help="folder to write (default: beside the file, named after it)")
-    sol.add_argument("--tol", type=float, default=1e-6,
-                     help="solve_bvp tolerance of the final solve (default 1e-6)")
-    sol.add_argument("--no-html", action="store_true", help="write no HTML animation")
-    sol.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
-                     help=f"deflection magnification in the animation (default "
-                          f"{DEFAULT_MAGNIFICATION:g})")
-    sol.add_argument("--single-branch", action="store_true",
-                     help="solve from the goal's own inverse kinematics only (goal_angles, or the "
-                          "one nearest the start) instead of one guess per elbow branch: faster, "
-                          "but it may miss the cheapest optimum")
-    sol.add_argument("--direct", action="store_true",
-                     help="start Pontryagin's solver from the direct solution (Hermite-Simpson "
-                          "on 100 intervals, IPOPT) of the problem's own guess, instead of the "
-                          "cheapest of one per elbow branch (the default)")
-    sol.add_argument("--time-limit", type=float, default=TIME_LIMIT, metavar="S",
-                     help=f"stop the solve after S seconds and report it as not converged "
-                          f"(default {TIME_LIMIT:g})")
-    sol.add_argument("--check", action="store_true",
-                     help="read and check the file, print the problem it describes, and stop")
-    sol.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
-    sol.set_defaults(run=_cmd_solve)
+    parser.add_argument("problem", metavar="PROBLEM.toml", help="the problem file")
+    parser.add_argument("--out", metavar="DIR",
+                        help="folder to write (default: beside the file, named after it)")
+    parser.add_argument("--tol", type=float, default=1e-6,
+                        help="solve_bvp tolerance of the final solve (default 1e-6)")
+    parser.add_argument("--no-html", action="store_true", help="write no HTML animation")
+    parser.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
+                        help=f"deflection magnification in the animation (default "
+                             f"{DEFAULT_MAGNIFICATION:g})")
+    parser.add_argument("--single-branch", action="store_true",
+                        help="solve from the goal's own inverse kinematics only (goal_angles, or the "
+                             "one nearest the start) instead of one guess per elbow branch: faster, "
+                             "but it may miss the cheapest optimum")
+    parser.add_argument("--direct", action="store_true",
+                        help="start Pontryagin's solver from the direct solution (Hermite-Simpson "
+                             "on 100 intervals, IPOPT) of the problem's own guess, instead of the "
+                             "cheapest of one per elbow branch (the default)")
+    parser.add_argument("--time-limit", type=float, default=TIME_LIMIT, metavar="S",
+                        help=f"stop the solve after S seconds and report it as not converged "
+                             f"(default {TIME_LIMIT:g})")
+    parser.add_argument("--check", action="store_true",
+                        help="read and check the file, print the problem it describes, and stop")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    parser.set_defaults(run=_cmd_solve)
 
-    swp = sub.add_parser(
+
+def _sweep_verb(sub: argparse._SubParsersAction) -> None:
+    """``pinflex sweep``."""
+    parser = sub.add_parser(
         "sweep", help="solve a problem over a grid or a list of weight sets",
         description="Solve a problem (a TOML file, or the paper's --case K) for each weight set "
                     "of a grid (--grid, repeatable: the product of the values) or of a list "
@@ -486,63 +485,88 @@ def build_parser() -> argparse.ArgumentParser:
                     "solution) and DIR/tradeoff.png; prints each point's measures and the Pareto "
                     "set. Rerun the same command to resume an interrupted sweep. Exit status 1 "
                     "if a point failed (the others are kept), 2 for an error in the input.")
-    swp.add_argument("problem", nargs="?", metavar="PROBLEM.toml",
-                     help="the problem file (see 'pinflex solve -h'); or --case")
-    swp.add_argument("--case", type=int, metavar="K", help="the paper's case K (1-8) instead")
-    swp.add_argument("--modes", type=int, default=None, metavar="M",
-                     help="with --case: assumed modes of the paper arm (default 2)")
-    swp.add_argument("--grid", type=_grid_option, action="append", default=[], metavar="W=V,V,..",
-                     help="a weight and its values, e.g. --grid w_phi=1,10,100 (repeatable; the "
-                          "weights not given keep the problem's)")
-    swp.add_argument("--points", metavar="FILE.toml", help="the weight sets from a TOML file")
-    swp.add_argument("--out", metavar="DIR", help="folder to write (default: beside the file, "
-                                                   "<name>-sweep, or ./case<K>-sweep)")
-    swp.add_argument("--tol", type=float, default=1e-6,
-                     help="solve_bvp tolerance of each final solve (default 1e-6)")
-    swp.add_argument("--workers", type=int, default=None, metavar="N",
-                     help="processes (default: the CPUs, at most 4)")
-    swp.add_argument("--objectives", metavar="A,B,..",
-                     help="the measures of the Pareto set, minimised (default "
-                          "peak_deflection_mm,torque_energy,peak_speed_rad_s)")
-    swp.add_argument("--x", metavar="MEASURE", help="the plot's x axis (default the first objective)")
-    swp.add_argument("--y", metavar="MEASURE", help="the plot's y axis (default the second)")
-    swp.add_argument("--restart", action="store_true",
-                     help="start afresh instead of resuming the sweep found in DIR")
-    swp.add_argument("--single-branch", action="store_true",
-                     help="cold starts from the goal's own inverse kinematics only (faster)")
-    swp.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
-    swp.set_defaults(run=_cmd_sweep)
+    parser.add_argument("problem", nargs="?", metavar="PROBLEM.toml",
+                        help="the problem file (see 'pinflex solve -h'); or --case")
+    parser.add_argument("--case", type=int, metavar="K", help="the paper's case K (1-8) instead")
+    parser.add_argument("--modes", type=int, default=None, metavar="M",
+                        help="with --case: assumed modes of the paper arm (default 2)")
+    parser.add_argument("--grid", type=_grid_option, action="append", default=[], metavar="W=V,V,..",
+                        help="a weight and its values, e.g. --grid w_phi=1,10,100 (repeatable; the "
+                             "weights not given keep the problem's)")
+    parser.add_argument("--points", metavar="FILE.toml", help="the weight sets from a TOML file")
+    parser.add_argument("--out", metavar="DIR", help="folder to write (default: beside the file, "
+                                                      "<name>-sweep, or ./case<K>-sweep)")
+    parser.add_argument("--tol", type=float, default=1e-6,
+                        help="solve_bvp tolerance of each final solve (default 1e-6)")
+    parser.add_argument("--workers", type=int, default=None, metavar="N",
+                        help="processes (default: the CPUs, at most 4)")
+    parser.add_argument("--objectives", metavar="A,B,..",
+                        help="the measures of the Pareto set, minimised (default "
+                             "peak_deflection_mm,torque_energy,peak_speed_rad_s)")
+    parser.add_argument("--x", metavar="MEASURE", help="the plot's x axis (default the first objective)")
+    parser.add_argument("--y", metavar="MEASURE", help="the plot's y axis (default the second)")
+    parser.add_argument("--restart", action="store_true",
+                        help="start afresh instead of resuming the sweep found in DIR")
+    parser.add_argument("--single-branch", action="store_true",
+                        help="cold starts from the goal's own inverse kinematics only (faster)")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    parser.set_defaults(run=_cmd_sweep)
 
-    anim = sub.add_parser(
+
+def _animate_verb(sub: argparse._SubParsersAction) -> None:
+    """``pinflex animate``."""
+    parser = sub.add_parser(
         "animate", help="write a saved solution as an HTML animation",
         description="Write a solution saved by pinflex (SOLUTION.npz with its .json, as "
                     "'pinflex solve' and 'pinflex reproduce' write them) as a self-contained "
                     "HTML page animating the arm (meshcat's viewer, no server needed).")
-    anim.add_argument("solution", metavar="SOLUTION[.npz|.json]", help="the saved solution")
-    anim.add_argument("-o", "--output", metavar="OUT.html",
-                      help="page to write (default: beside the solution, .html)")
-    anim.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
-                      help=f"factor on the beam's deflection in the drawing (default "
-                           f"{DEFAULT_MAGNIFICATION:g})")
-    anim.add_argument("--fps", type=float, default=30.0,
-                      help="keyframes per second of motion time (default 30)")
-    anim.set_defaults(run=_cmd_animate)
+    parser.add_argument("solution", metavar="SOLUTION[.npz|.json]", help="the saved solution")
+    parser.add_argument("-o", "--output", metavar="OUT.html",
+                        help="page to write (default: beside the solution, .html)")
+    parser.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
+                        help=f"factor on the beam's deflection in the drawing (default "
+                             f"{DEFAULT_MAGNIFICATION:g})")
+    parser.add_argument("--fps", type=float, default=30.0,
+                        help="keyframes per second of motion time (default 30)")
+    parser.set_defaults(run=_cmd_animate)
 
-    model = sub.add_parser("model", help="print an arm's joints, masses, beam data and frequencies",
-                           description="Print an arm's joints, masses, beam data and natural "
-                                       "frequencies (the bundled paper arm by default).")
-    model.add_argument("urdf", nargs="?", help="URDF with a <pinflex> element (default: the "
-                                               "bundled paper arm)")
-    model.add_argument("--modes", type=int, default=None,
-                       help="number of assumed modes (default: the file's)")
-    model.set_defaults(run=_cmd_model)
 
-    urdf = sub.add_parser("urdf", help="write an arm's URDF from a TOML parameter table",
-                          description="Write an arm's URDF (with its <pinflex> element) from a "
-                                      "TOML parameter table; see models/*.toml.")
-    urdf.add_argument("params", help="parameter table (.toml)")
-    urdf.add_argument("-o", "--output", help="URDF to write (default: beside the table)")
-    urdf.set_defaults(run=_cmd_urdf)
+def _model_verb(sub: argparse._SubParsersAction) -> None:
+    """``pinflex model``."""
+    parser = sub.add_parser("model", help="print an arm's joints, masses, beam data and frequencies",
+                            description="Print an arm's joints, masses, beam data and natural "
+                                        "frequencies (the bundled paper arm by default).")
+    parser.add_argument("urdf", nargs="?", help="URDF with a <pinflex> element (default: the "
+                                                "bundled paper arm)")
+    parser.add_argument("--modes", type=int, default=None,
+                        help="number of assumed modes (default: the file's)")
+    parser.set_defaults(run=_cmd_model)
+
+
+def _urdf_verb(sub: argparse._SubParsersAction) -> None:
+    """``pinflex urdf``."""
+    parser = sub.add_parser("urdf", help="write an arm's URDF from a TOML parameter table",
+                            description="Write an arm's URDF (with its <pinflex> element) from a "
+                                        "TOML parameter table; see models/*.toml.")
+    parser.add_argument("params", help="parameter table (.toml)")
+    parser.add_argument("-o", "--output", help="URDF to write (default: beside the table)")
+    parser.set_defaults(run=_cmd_urdf)
+
+
+#: The verbs, each adding its subcommand and options, in the order --help lists them.
+VERBS = (_reproduce_verb, _solve_verb, _sweep_verb, _animate_verb, _model_verb, _urdf_verb)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="pinflex",
+        description="Dynamics and optimal trajectories of flexible redundant planar arms.")
+    parser.add_argument("--version", action="version",
+                        version=f"pinflex {__import__('pinflex').__version__} (pinocchio "
+                                f"{pin.__version__})")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for verb in VERBS:
+        verb(sub)
     return parser
 
 

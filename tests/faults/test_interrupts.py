@@ -30,18 +30,6 @@ pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"),
 ROOT = Path(pinflex.__file__).resolve().parent.parent
 PROMPT = 2.0  # s from the signal to the exit
 FIRST = 180.0  # s allowed for the first point (a loaded machine)
-PROBLEM_TOML = """\
-duration = 3.0
-start = {tip = [1.4, 0.0]}
-goal = {tip = [1.27, 0.1]}
-[arm]
-model = "paper_arm"
-n_modes = 1
-[weights]
-w_phi = 50.0
-w_tau = 1.0
-w_v = 50.0
-"""
 
 
 def children(pid: int) -> set[int]:
@@ -89,9 +77,9 @@ def wait_for(condition, process: subprocess.Popen, timeout: float = FIRST) -> No
 
 
 def sweep_until_first_record(tmp_path: Path) -> tuple[subprocess.Popen, Path, set[int]]:
-    """A sweep of 8 points on 2 workers, once its first point is in sweep.jsonl: (the
-    process, its folder, its workers)."""
-    (tmp_path / "p.toml").write_text(PROBLEM_TOML)
+    """A sweep of 8 points on 2 workers of the problem in ``tmp_path / "p.toml"`` (the
+    problem_file fixture), once its first point is in sweep.jsonl: (the process, its folder,
+    its workers)."""
     out = tmp_path / "sweep"
     process = start(["sweep", "p.toml", "--grid", "w_phi=10,100", "--grid", "w_v=10,20,30,40",
                      "--tol", "1e-3", "--single-branch", "--workers", "2", "--out", str(out),
@@ -111,7 +99,7 @@ def finished_points_are_whole(out: Path) -> int:
     return len(records)
 
 
-def test_ctrl_c_on_a_sweep_exits_130_at_once_and_keeps_the_points(tmp_path):
+def test_ctrl_c_on_a_sweep_exits_130_at_once_and_keeps_the_points(tmp_path, problem_file):
     process, out, workers = sweep_until_first_record(tmp_path)
     signalled = time.monotonic()
     process.send_signal(signal.SIGINT)
@@ -124,7 +112,7 @@ def test_ctrl_c_on_a_sweep_exits_130_at_once_and_keeps_the_points(tmp_path):
         pass
 
 
-def test_sigkill_of_a_sweep_takes_its_workers_along(tmp_path):
+def test_sigkill_of_a_sweep_takes_its_workers_along(tmp_path, problem_file):
     process, out, workers = sweep_until_first_record(tmp_path)
     process.kill()
     process.wait(timeout=30)
@@ -137,8 +125,7 @@ def test_sigkill_of_a_sweep_takes_its_workers_along(tmp_path):
         pass
 
 
-def test_ctrl_c_on_a_solve_exits_130_at_once_with_no_process_left(tmp_path):
-    (tmp_path / "p.toml").write_text(PROBLEM_TOML)
+def test_ctrl_c_on_a_solve_exits_130_at_once_with_no_process_left(tmp_path, problem_file):
     process = start(["solve", "p.toml", "--tol", "1e-3", "--no-html", "--out", "o"], tmp_path)
     # its first progress line: the solve has begun (the seeds in their pool, or beyond)
     lines: list[bytes] = []

@@ -38,18 +38,6 @@ from pinflex.results.solution import load_solution
 EXECUTION = pinflex.app.sweeps.execution
 WEIGHTS = [Weights(10.0, 1.0, 50.0), Weights(20.0, 1.0, 50.0), Weights(30.0, 1.0, 50.0)]
 FULL = OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-PROBLEM_TOML = """\
-duration = 3.0
-start = {tip = [1.4, 0.0]}
-goal = {tip = [1.27, 0.1]}
-[arm]
-model = "paper_arm"
-n_modes = 1
-[weights]
-w_phi = 50.0
-w_tau = 1.0
-w_v = 50.0
-"""
 
 
 @pytest.fixture
@@ -248,15 +236,14 @@ def unwritable_places(tmp_path: Path) -> list[Path]:
 
 
 @pytest.mark.parametrize("verb", ["solve", "sweep", "reproduce"])
-def test_an_unwritable_out_is_one_line_before_the_work(verb, tmp_path, capsys, monkeypatch):
+def test_an_unwritable_out_is_one_line_before_the_work(verb, tmp_path, capsys, monkeypatch,
+                                                      problem_file):
     def no_work(*args, **kwargs):
         raise AssertionError("the work started")
 
     monkeypatch.setattr(pinflex.app.cli, "solve", no_work)
     monkeypatch.setattr(pinflex.app.sweeps, "sweep", no_work)
     monkeypatch.setattr(pinflex.paper.reproduction, "reproduce", no_work)
-    problem_file = tmp_path / "p.toml"
-    problem_file.write_text(PROBLEM_TOML)
     argv = {"solve": ["solve", str(problem_file)],
             "sweep": ["sweep", str(problem_file), "--grid", "w_phi=1,10"],
             "reproduce": ["reproduce", "--cases", "4"]}[verb]
@@ -267,7 +254,7 @@ def test_an_unwritable_out_is_one_line_before_the_work(verb, tmp_path, capsys, m
 
 
 def test_a_write_failing_after_the_solve_keeps_the_solution(solution, tmp_path, capsys,
-                                                           monkeypatch):
+                                                           monkeypatch, problem_file):
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
@@ -276,8 +263,6 @@ def test_a_write_failing_after_the_solve_keeps_the_solution(solution, tmp_path, 
     kept_in = tmp_path / "temporary"
     kept_in.mkdir()
     monkeypatch.setattr(tempfile, "tempdir", str(kept_in))
-    problem_file = tmp_path / "p.toml"
-    problem_file.write_text(PROBLEM_TOML)
     assert main(["solve", str(problem_file), "--out", str(tmp_path / "out"), "-q"]) == 2
     _, err = capsys.readouterr()
     (kept,) = kept_in.iterdir()
