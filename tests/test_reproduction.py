@@ -188,20 +188,22 @@ def test_the_command_line_exits_1_naming_the_case(stand_in: dict[int, str], draw
     assert out.startswith("case 4: not converged, J = ")
 
 
-@pytest.mark.parametrize(("arguments", "message"), [
-    ({"cases": [9]}, "the paper has cases 1 to 8, got 9"),
-    ({"cases": [True]}, "the paper has cases 1 to 8, got True"),
-    ({"cases": []}, "no case selected"),
-    ({"tol": 0.0}, "tol must lie in (0, 1), got 0.0"),
-    ({"magnification": -1.0}, "magnification must be a positive number, got -1.0"),
-    ({"n_modes": 0}, "n_modes must be an integer >= 1, got 0"),
-    ({"formulation": "rigid"}, "formulation must be one of constrained, elastic, got 'rigid'"),
+@pytest.mark.parametrize(("arguments", "named"), [
+    ({"cases": [9]}, "9"),
+    ({"cases": [True]}, "True"),
+    ({"cases": []}, "case"),
+    ({"tol": 0.0}, "tol"),
+    ({"tol": "1e-3"}, "tol"),
+    ({"magnification": -1.0}, "magnification"),
+    ({"n_modes": 0}, "n_modes"),
+    ({"formulation": "rigid"}, "'rigid'"),
 ])
-def test_bad_arguments_write_nothing(tmp_path: Path, arguments: dict, message: str) -> None:
+def test_bad_arguments_write_nothing(tmp_path: Path, arguments: dict, named: str) -> None:
+    """Each refused before any work, the error naming the argument (or the value) at fault."""
     out = tmp_path / "results"
     with pytest.raises(InputError) as info:
         reproduce(out, **arguments)
-    assert str(info.value) == message
+    assert named in str(info.value)
     assert not out.exists()
 
 

@@ -31,6 +31,7 @@ import numpy as np
 from ..errors import InputError, PinflexError
 from ..io.atomic import write_json, write_text
 from ..model.arm import load_paper_arm
+from ..model.checks import fraction, positive
 from ..results.solution import json_value
 from ..solvers import solve
 from ..viz.plots import save_figures
@@ -99,14 +100,7 @@ def reproduce(out: str | Path = "pinflex-results", cases: Iterable[int] = CASES,
     interrupted run keeps the cases it finished.
     """
     selected = _cases(cases)
-    if not (isinstance(formulation, str) and formulation in FORMULATIONS):
-        raise InputError(f"formulation must be one of {', '.join(FORMULATIONS)}, got "
-                         f"{formulation!r}")
-    if not (isinstance(tol, int | float) and 0.0 < tol < 1.0):
-        raise InputError(f"tol must lie in (0, 1), got {tol!r}")
-    if isinstance(magnification, bool) or not (isinstance(magnification, int | float)
-                                               and np.isfinite(magnification) and magnification > 0):
-        raise InputError(f"magnification must be a positive number, got {magnification!r}")
+    tol, magnification = _check_settings(formulation, tol, magnification)
     arm = load_paper_arm(n_modes=n_modes)
     out = Path(out)
     try:
@@ -129,19 +123,36 @@ def reproduce(out: str | Path = "pinflex-results", cases: Iterable[int] = CASES,
         if solution is not None and solution.converged:
             solutions[k] = solution
         _write(out, results, begin, complete=False)  # an interrupted run keeps what it did
-    for group in GROUPS:
-        members = [k for k in group if k in solutions]
-        if len(members) >= 2:
-            name = f"cases{group[0]}-{group[-1]}"
-            say(f"overlay of cases {', '.join(map(str, members))}: figures/{name}_*.png")
-            paths = save_figures([solutions[k] for k in members], out / "figures",
-                                 labels=[f"case {k}" for k in members], prefix=f"{name}_",
-                                 tracking_limit=_TRACKING_LIMIT_M, title=_group_title(members, formulation))
-            results["overlays"][name] = {"cases": members,
-                                         "figures": [_relative(p, out) for p in paths]}
+    results["overlays"] = _overlays(solutions, out, formulation, say)
     _write(out, results, begin, complete=True)
     say(f"all done in {results['seconds']:.1f} s: {out / 'results.md'}")
     return results
+
+
+def _check_settings(formulation: object, tol: object, magnification: object
+                    ) -> tuple[float, float]:
+    """(tol, magnification) of :func:`reproduce`, checked (numpy scalars accepted)."""
+    if not (isinstance(formulation, str) and formulation in FORMULATIONS):
+        raise InputError(f"formulation must be one of {', '.join(FORMULATIONS)}, got "
+                         f"{formulation!r}")
+    return fraction(tol, "tol"), positive(magnification, "magnification")
+
+
+def _overlays(solutions: dict, out: Path, formulation: str, say: Progress) -> dict:
+    """The figures of each example's converged cases overlaid: {name: its cases and files}."""
+    overlays = {}
+    for group in GROUPS:
+        members = [k for k in group if k in solutions]
+        if len(members) < 2:
+            continue
+        name = f"cases{group[0]}-{group[-1]}"
+        say(f"overlay of cases {', '.join(map(str, members))}: figures/{name}_*.png")
+        paths = save_figures([solutions[k] for k in members], out / "figures",
+                             labels=[f"case {k}" for k in members], prefix=f"{name}_",
+                             tracking_limit=_TRACKING_LIMIT_M,
+                             title=_group_title(members, formulation))
+        overlays[name] = {"cases": members, "figures": [_relative(p, out) for p in paths]}
+    return overlays
 
 
 def _write(out: Path, results: dict, begin: float, complete: bool) -> None:
