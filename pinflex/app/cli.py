@@ -200,7 +200,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 def _cmd_solve(args: argparse.Namespace) -> int:
     _check(args)
-    if not args.time_limit > 0.0:                     # nan too
+    if not (np.isfinite(args.time_limit) and args.time_limit > 0.0):
         raise InputError(f"--time-limit must be a positive number of seconds, got "
                          f"{args.time_limit:g}")
     path = Path(args.problem)

@@ -53,14 +53,23 @@ def problem_from_dict(description: dict) -> Problem:
 
 
 def _arm_to_dict(arm: FlexibleArm) -> dict:
-    return {"urdf": str(Path(arm.source).resolve()), "n_modes": arm.n_modes,
-            "damping_ratio": arm.beam.damping_ratio, "gravity": arm.gravity.tolist()}
+    return {"urdf": str(Path(arm.source).resolve()), "urdf_sha256": arm.source_sha256,
+            "n_modes": arm.n_modes, "damping_ratio": arm.beam.damping_ratio,
+            "gravity": arm.gravity.tolist()}
 
 
 def _arm_from_dict(arm_info: dict) -> FlexibleArm:
-    return FlexibleArm.from_urdf(arm_info["urdf"], n_modes=arm_info["n_modes"],
-                                 damping_ratio=arm_info["damping_ratio"],
-                                 gravity=tuple(arm_info["gravity"]))
+    """The arm, from its URDF, which must be the file described (by its SHA-256, where the
+    description has one): an edited URDF is another arm, and a trajectory of the old one
+    recomputed on it would be wrong without a word."""
+    arm = FlexibleArm.from_urdf(arm_info["urdf"], n_modes=arm_info["n_modes"],
+                                damping_ratio=arm_info["damping_ratio"],
+                                gravity=tuple(arm_info["gravity"]))
+    expected = arm_info.get("urdf_sha256")
+    if expected is not None and expected != arm.source_sha256:
+        raise InputError(f"the arm's URDF {arm_info['urdf']} has changed since this was written "
+                         "(its SHA-256 differs): it describes another arm now")
+    return arm
 
 
 def _limits_to_dict(problem: Problem) -> dict:

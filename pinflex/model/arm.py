@@ -25,6 +25,7 @@ one it uses the arm's own, so the arm is not thread-safe unless each thread brin
 
 from __future__ import annotations
 
+import hashlib
 import os
 import tempfile
 from contextlib import contextmanager
@@ -130,10 +131,13 @@ class FlexibleArm:
     """
 
     def __init__(self, model: pin.Model, beam: EulerBernoulliBeam, flexible_link: str,
-                 source: str = "<model>") -> None:
+                 source: str = "<model>", source_sha256: str | None = None) -> None:
         self.model = model
         self.beam = beam
         self.source = source
+        #: the SHA-256 of the URDF's bytes as loaded: a file description of the arm names the
+        #: file, and this tells whether it is still the same arm
+        self.source_sha256 = source_sha256
         self.flexible_link = flexible_link
         self.n_joints = model.nv
         self.n_modes = beam.n_modes
@@ -203,7 +207,8 @@ class FlexibleArm:
         model.gravity = pin.Motion(np.asarray(gravity if gravity is not None
                                               else description.gravity, dtype=float), np.zeros(3))
         _check_planar_chain(model, description, str(path))
-        return cls(model, beam, description.link, source=str(path))
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        return cls(model, beam, description.link, source=str(path), source_sha256=digest)
 
     def wrap_angles(self, theta: np.ndarray) -> np.ndarray:
         """Joint angles (..., N) rad with those of the continuous joints wrapped into (-pi, pi]
@@ -795,6 +800,10 @@ def _check_planar_chain(model: pin.Model, description: FlexibleLinkDescription,
             raise ModelError(f"{source}: joint '{names[j + 1]}' turns about "
                              f"{np.round(axis, 6).tolist()} in the base frame; pinflex needs every "
                              "axis parallel to the base z axis (a planar arm)")
+        if abs(abs(axis[2]) - 1.0) > 1e-9:
+            raise ModelError(f"{source}: joint '{names[j + 1]}' has the axis "
+                             f"{np.round(axis, 6).tolist()}; a revolute joint's <axis xyz> must "
+                             "be a unit vector (here along the base z axis)")
     beam_z = data.oMi[model.njoints - 1].rotation[:, 2]
     if abs(abs(beam_z[2]) - 1.0) > 1e-9:
         raise ModelError(f"{source}: the frame of flexible link '{description.link}' is tilted "

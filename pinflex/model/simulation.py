@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..errors import InputError, PinflexError
+from ..errors import InputError, NonFiniteError, PinflexError
 from .arm import FlexibleArm
 from .checks import callable_or_none, count, positive, real_array
 
@@ -86,10 +86,17 @@ def simulate(arm: FlexibleArm, q0: np.ndarray, dq0: np.ndarray, duration: float,
         return np.concatenate([dq, arm.forward_dynamics(q, dq, torque_at(t, q, dq), data)])
 
     t = np.linspace(0.0, duration, n_samples)
-    result = solve_ivp(rhs, (0.0, duration), np.concatenate([q0, dq0]), method=method,
-                       t_eval=t, rtol=rtol, atol=atol)
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            result = solve_ivp(rhs, (0.0, duration), np.concatenate([q0, dq0]), method=method,
+                               t_eval=t, rtol=rtol, atol=atol)
+    except (ArithmeticError, np.linalg.LinAlgError, NonFiniteError) as exc:
+        # the state ran off to where the mass matrix is singular or the numbers overflow
+        raise PinflexError(f"simulation failed: the motion diverged ({type(exc).__name__}: "
+                           f"{exc})") from None
     if not result.success:
-        raise PinflexError(f"simulation failed at t = {result.t[-1]:.4g} s: {result.message}")
+        reached = result.t[-1] if len(result.t) else 0.0
+        raise PinflexError(f"simulation failed at t = {reached:.4g} s: {result.message}")
     y = result.y.T
     q, dq = y[:, :n], y[:, n:]
     tau = np.array([torque_at(tk, qk, dqk) for tk, qk, dqk in zip(t, q, dq)])

@@ -257,12 +257,19 @@ def load_solution(path: str | Path) -> Solution:
 
     A file that is missing, truncated or not what :meth:`Solution.save` writes (arrays of
     inconsistent shapes, times that do not increase, non-finite values in a converged solution)
-    is an :class:`~pinflex.errors.InputError` naming the file and the defect."""
+    is an :class:`~pinflex.errors.InputError` naming the file and the defect; so is a pair whose
+    JSON holds another npz's digest (a save that a kill left half done)."""
+    if not isinstance(path, str | Path):
+        raise InputError(f"load_solution takes a path (str or Path), got {type(path).__name__}")
     path = npz_path(path)
     meta_path = path.with_suffix(".json")
     if not path.is_file() or not meta_path.is_file():
         raise InputError(f"no saved solution at {path} (needs {path.name} and {meta_path.name})")
     meta = _read_meta(meta_path)
+    digest = meta.get("arrays_sha256")
+    if digest is not None and digest != file_digest(path):
+        raise InputError(f"{path} is not the array file that {meta_path.name} was saved with (its "
+                         "SHA-256 differs): the pair is half replaced or edited")
     arrays = _read_arrays(path)
     try:
         problem = problem_from_dict(meta["problem"])

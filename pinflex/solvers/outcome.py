@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..methods import deadline
+from ..methods.failures import STAGE_FAILURES
 from ..methods.guesses import initial_guess
 from ..methods.pontryagin import BVPResult, Pontryagin
 from ..ocp.problem import Problem
@@ -18,7 +19,7 @@ from ..results.solution import Solution
 from .records import stage_record
 from .refinement import refine
 
-__all__ = ["Failure", "Settings", "failure", "finish", "solution_of"]
+__all__ = ["Failure", "Settings", "failure", "finish", "guess_solution", "solution_of"]
 
 Progress = Callable[[str], None]
 
@@ -100,11 +101,20 @@ def failure(canonical: Pontryagin, result: BVPResult | str, diagnostics: dict, k
         kind, reason = Failure.TIME_LIMIT, f"the time limit was reached ({reason})"
     diagnostics["failure"] = f"{reason}: {detail}"
     diagnostics["failure_kind"] = kind
-    if isinstance(result, str):
-        problem = canonical.problem
-        t, y, p = initial_guess(problem)
-        nx = problem.n_state
-        return Solution(problem, t, y[:nx].T.copy(), y[nx:].T.copy(), p, converged=False,
-                        branch=problem.branch_label(), diagnostics=diagnostics,
-                        relaxation=canonical.relaxation)
-    return solution_of(canonical, result, False, diagnostics)
+    if not isinstance(result, str):
+        try:
+            return solution_of(canonical, result, False, diagnostics)
+        except STAGE_FAILURES as exc:      # the last iterate cannot be evaluated: show the guess
+            diagnostics["failure"] += f" (its last iterate cannot be evaluated: {exc})"
+    return guess_solution(canonical, diagnostics)
+
+
+def guess_solution(canonical: Pontryagin, diagnostics: dict) -> Solution:
+    """The problem's default initial guess as a failed Solution (:func:`pinflex.solve` has
+    checked that the problem can be evaluated there)."""
+    problem = canonical.problem
+    t, y, p = initial_guess(problem)
+    nx = problem.n_state
+    return Solution(problem, t, y[:nx].T.copy(), y[nx:].T.copy(), p, converged=False,
+                    branch=problem.branch_label(), diagnostics=diagnostics,
+                    relaxation=canonical.relaxation)

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConvergenceWarning, InputError
+from ..errors import ConvergenceWarning, InputError, NonFiniteError
 from ..methods import deadline
 from ..methods.failures import STAGE_FAILURES
 from ..methods.pontryagin import BVPResult, Pontryagin, Relaxation, default_workers
@@ -41,7 +41,7 @@ from .arguments import solve_keywords
 from .bvp import cost, warm_start
 from .continuation import limit_continuation, start_at_limits
 from .fallback import direct_rescue
-from .outcome import Failure, Settings, failure, finish
+from .outcome import Failure, Settings, failure, finish, guess_solution
 from .records import Stage, failed_result, seed_label, trial_record
 from .seeds import branch_candidates, coarse_solves, direct_seed, seeds_every_branch
 
@@ -104,13 +104,15 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
 @dataclass
 class _Attempt:
     """Where Pontryagin's stages stand: the transcription and coarse result reached, and, if
-    they failed, the kind (:class:`.outcome.Failure`), the reason and the result to show."""
+    they failed, the kind (:class:`.outcome.Failure`), the reason and the result to show; a
+    converged direct solution of the problem met on the way."""
 
     candidate: Pontryagin
     coarse: BVPResult | None
     kind: str = ""
     reason: str = ""
     failed: BVPResult | str | None = None
+    direct: DirectSolution | None = None
 
 
 def _strategy(problem: Problem, branches: bool, guess: Solution | DirectSolution | None,
@@ -122,13 +124,13 @@ def _strategy(problem: Problem, branches: bool, guess: Solution | DirectSolution
             return solved
         guess, seed = None, "branches"
     attempt = _coarse_stages(problem, branches, guess, seed, run, diagnostics)
-    direct = None
+    direct = attempt.direct if fallback else None
     if attempt.reason and fallback and deadline.remaining() > 0.0:
         run.say(f"{attempt.reason}: falling back on direct collocation")
         rescue = direct_rescue(problem, run.coarse_tol, run.coarse_max_nodes, run.say)
         diagnostics["direct_fallback"] = {"reason": attempt.reason, "kind": attempt.kind,
                                           **rescue.info}
-        direct = rescue.direct
+        direct = rescue.direct if rescue.direct.converged else direct
         if rescue.pontryagin is not None:
             attempt = _Attempt(*rescue.pontryagin)
     return _conclude(attempt, direct, run, diagnostics)
@@ -136,19 +138,26 @@ def _strategy(problem: Problem, branches: bool, guess: Solution | DirectSolution
 
 def _coarse_stages(problem: Problem, branches: bool, guess: Solution | DirectSolution | None,
                    seed: str, run: Settings, diagnostics: dict) -> _Attempt:
-    """Seeds, coarse solve and limit continuation (stages 1-3)."""
+    """Seeds, coarse solve and limit continuation (stages 1-3). A converged direct seed of a
+    problem without limits is a solution of it: the attempt keeps it, to return where
+    Pontryagin's stages fail."""
     trials: list[dict] = diagnostics["branches"]
-    best = None
-    if guess is not None or seed == "direct":
-        best = _warm_start(problem, guess, branches, run, trials)
+    best, found = None, None
+    if guess is not None:
+        best = _warm_start(problem, guess, Stage.WARM_START, run, trials)
+    elif seed == "direct":
+        guess = _direct_seed(problem, branches, run, trials)
+        found = guess if guess.converged and not problem.limited else None
+        best = _warm_start(problem, guess, Stage.FROM_DIRECT_SEED, run, trials)
     if best is None and deadline.remaining() > 0.0:   # without a warm start, or after it
         best = _branch_seeds(problem, branches, run, trials)
     if best is None:
         return _Attempt(_free(problem), None, Failure.NO_BRANCH,
-                        "no branch converged at the coarse tolerance", failed_result(trials))
+                        "no branch converged at the coarse tolerance", failed_result(trials),
+                        found)
     candidate, coarse, _ = best
     if not problem.limited:
-        return _Attempt(candidate, coarse)
+        return _Attempt(candidate, coarse, direct=found)
     return _Attempt(*_limits(problem, candidate, coarse, run, diagnostics))
 
 
@@ -193,9 +202,21 @@ def _direct_result(direct: DirectSolution, kind: str, reason: str, run: Settings
 
 
 def _check_problem(problem: object) -> None:
+    """A problem that Pontryagin's principle can take (refused before any seed is solved) and
+    that can be evaluated at its own initial guess: where even that overflows (a duration of
+    1e-300 s, a constraint rate of 1e300), no stage can start, and the numbers are at fault."""
     if not isinstance(problem, Problem):
         raise InputError(f"solve() takes a pinflex problem, got {type(problem).__name__}")
-    Pontryagin(problem)       # refuses, before any seed is solved, what the principle cannot take
+    Pontryagin(problem)
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            guess = guess_solution(_free(problem), {})
+        if not (np.isfinite(guess.hamiltonian).all() and np.isfinite(guess.cost)):
+            raise NonFiniteError("H and J at the initial guess")
+    except STAGE_FAILURES as exc:
+        raise InputError(f"the problem cannot be evaluated even at its initial guess ({exc}): "
+                         f"check its scales (duration {problem.duration:g} s, the weights, the "
+                         "limits, a path constraint's rate)") from None
 
 
 def _warm_start_at_limits(problem: Problem, guess: DirectSolution, run: Settings,
@@ -220,17 +241,20 @@ def _free(problem: Problem) -> Pontryagin:
     return Pontryagin(problem, Relaxation.of(problem).free())
 
 
-def _warm_start(problem: Problem, guess: Solution | DirectSolution | None, branches: bool,
-                run: Settings, trials: list[dict]) -> Coarse | None:
-    """The coarse solve from ``guess``, or from the cheapest direct seed without one (the
-    seeds solve the problem without its limits)."""
-    nj, stage, start = problem.arm.n_joints, Stage.WARM_START, ""
-    if guess is None:
-        unlimited = problem.without_limits()
-        guess, seeds = direct_seed(unlimited, branches and seeds_every_branch(problem),
-                                   run.workers, run.say)
-        trials.extend(seeds)
-        stage, start = Stage.FROM_DIRECT_SEED, problem.branch_label(guess.x[-1, :nj])
+def _direct_seed(problem: Problem, branches: bool, run: Settings, trials: list[dict]
+                 ) -> DirectSolution:
+    """The cheapest direct seed (of the problem without its limits), its trials recorded."""
+    seed, seeds = direct_seed(problem.without_limits(), branches and seeds_every_branch(problem),
+                              run.workers, run.say)
+    trials.extend(seeds)
+    return seed
+
+
+def _warm_start(problem: Problem, guess: Solution | DirectSolution, stage: str, run: Settings,
+                trials: list[dict]) -> Coarse | None:
+    """The coarse solve from ``guess`` (a neighbour's solution, or the direct seed)."""
+    nj = problem.arm.n_joints
+    start = problem.branch_label(guess.x[-1, :nj]) if stage == Stage.FROM_DIRECT_SEED else ""
     label = seed_label(stage, start)
     if isinstance(guess, DirectSolution) and not guess.converged:
         trials.append(trial_record(stage, start, problem, False, None, None, guess.summary()))

@@ -155,10 +155,15 @@ def saved(problem, tmp_path) -> Path:
 
 
 def rewrite(path: Path, **changes: np.ndarray) -> None:
+    """The npz with ``changes``, its digest in the JSON updated: a pair saved whole, with the
+    defect in it."""
     with np.load(path) as archive:
         arrays = {name: archive[name] for name in archive.files}
     arrays.update(changes)
     np.savez(path, **arrays)
+    meta = json.loads(path.with_suffix(".json").read_text())
+    meta["arrays_sha256"] = pinflex.results.solution.file_digest(path)
+    path.with_suffix(".json").write_text(json.dumps(meta))
 
 
 def test_a_sound_file_loads(saved):
@@ -347,3 +352,64 @@ def test_a_damaged_archive_member_is_refused(saved):
     with pytest.raises(PinflexError) as info:
         pinflex.load_solution(saved)
     assert saved.name in str(info.value)
+
+
+# ---------------------------------------------------------------------------------------------
+# Found by trying to break the above (the closing note lists them)
+# ---------------------------------------------------------------------------------------------
+
+
+def test_a_joint_without_an_axis_is_refused(tmp_path):
+    """<axis xyz="0 0 0">: a joint that moves nothing makes B singular."""
+    message = model_error(edited(tmp_path, set_attributes("joint[@name='joint2']/axis",
+                                                          xyz="0 0 0")))
+    assert "'joint2'" in message and "axis" in message
+
+
+def test_a_half_replaced_solution_pair_is_refused(problem, saved, tmp_path):
+    """A kill between the two renames of a save leaves another run's npz beside this JSON:
+    the digest in the JSON tells, and the pair is refused rather than loaded as converged."""
+    other = pinflex.Solution.from_direct(pinflex.solve_direct(problem, 10, max_iterations=3))
+    other_npz = other.save(tmp_path / "other")
+    saved.with_suffix(".npz").write_bytes(other_npz.read_bytes())
+    with pytest.raises(InputError) as info:
+        pinflex.load_solution(saved)
+    assert "SHA-256" in str(info.value) and str(saved.with_suffix(".npz")) in str(info.value)
+
+
+def test_an_edited_urdf_is_another_arm(tmp_path):
+    """A solution of an arm whose URDF was edited since is refused, naming the file: its
+    trajectory recomputed on the new arm would be wrong without a word."""
+    urdf = edited(tmp_path, lambda root: None)
+    arm = FlexibleArm.from_urdf(urdf, n_modes=1)
+    problem = pinflex.PointToPoint(arm, Joints(0.0, 0.0, 0.0), Joints(0.5, 0.2, -0.1), 2.0)
+    direct = pinflex.solve_direct(problem, 10, max_iterations=3)
+    path = pinflex.Solution.from_direct(direct).save(tmp_path / "run")
+    assert pinflex.load_solution(path).problem.arm.source_sha256 == arm.source_sha256
+    urdf.write_bytes(urdf.read_bytes().replace(b'<mass value="0.25"/>', b'<mass value="0.5"/>'))
+    with pytest.raises(InputError) as info:
+        pinflex.load_solution(path)
+    assert str(urdf) in str(info.value)
+
+
+def test_a_classvar_is_no_weight(problem, tmp_path):
+    with pytest.raises(InputError) as info:
+        pinflex.sweep(problem, {"TERMS": [1.0]}, out=tmp_path / "s")
+    assert "'TERMS'" in str(info.value)
+
+
+@pytest.mark.parametrize("torque", [1e10, 1e200])
+def test_a_simulation_that_diverges_says_so(arm, torque):
+    """Torques that throw the arm to where B is singular or the numbers overflow: a
+    PinflexError, not LinAlgError or IndexError from inside."""
+    with pytest.raises(PinflexError) as info:
+        pinflex.simulate(arm, np.zeros(arm.nq), np.zeros(arm.nq), duration=0.5,
+                         torque=lambda t, q, dq: np.full(arm.n_joints, torque))
+    assert "simulation failed" in str(info.value)
+
+
+@pytest.mark.parametrize("path", [None, 3, ["a"]])
+def test_load_solution_takes_a_path(path):
+    with pytest.raises(InputError) as info:
+        pinflex.load_solution(path)
+    assert type(path).__name__ in str(info.value)

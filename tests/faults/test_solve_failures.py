@@ -23,8 +23,10 @@ from pinflex.methods.direct.ipopt import run_ipopt
 from pinflex.methods.pontryagin import Pontryagin, solve_canonical
 from pinflex.methods.pontryagin import canonical as canonical_module
 from pinflex.methods.pontryagin.canonical import STATUS_NUMERICAL_FAILURE, STATUS_TIME_LIMIT
+from pinflex.paper.cases import paper_path
 from pinflex.solvers import fallback, strategy
 from pinflex.solvers.outcome import Failure
+from pinflex.solvers.records import Stage
 
 GOAL = Tip(1.27, 0.1)
 
@@ -98,9 +100,10 @@ def test_ipopt_callbacks_that_fail_give_a_failed_run(one_mode_arm):
 
 
 def test_the_time_limit_stops_a_solve_where_it_is(problem):
-    """A solve that cannot finish in its time_limit stops at it, says so, and returns."""
+    """A solve that cannot finish in its time_limit stops at it, says so, and returns (without
+    the fallback, whose converged direct seed would otherwise be the answer)."""
     start = time.monotonic()
-    solution = _failed_quietly(problem, time_limit=0.3)
+    solution = _failed_quietly(problem, time_limit=0.3, fallback=False)
     elapsed = time.monotonic() - start
     assert solution.diagnostics["failure_kind"] == Failure.TIME_LIMIT
     assert solution.diagnostics["time_limit"] == 0.3
@@ -209,3 +212,44 @@ def test_the_command_line_reports_a_direct_result_as_such(monkeypatch, tmp_path,
     loaded = pinflex.load_solution(tmp_path / "out" / "limited.npz")
     assert loaded.converged and loaded.method == "direct"
     assert "direct collocation" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("make", [
+    lambda arm: _problem(arm, 1e-300),
+    lambda arm: pinflex.PathConstrained(arm, paper_path(start_angle=0.05),
+                                        pinflex.PathWeights(1.0, 14.0, 40.0),
+                                        constraint_rate=1e300),
+])
+def test_a_problem_that_overflows_at_its_own_guess_is_refused_at_once(one_mode_arm, make):
+    """No stage can start where the initial guess itself overflows: an InputError before any
+    work, naming the scales to check (before: the failure's own Solution raised again)."""
+    start = time.monotonic()
+    with pytest.raises(pinflex.InputError) as info:
+        pinflex.solve(make(one_mode_arm), tol=1e-3)
+    assert "initial guess" in str(info.value) and "duration" in str(info.value)
+    assert time.monotonic() - start < 5.0
+
+
+def test_a_converged_direct_seed_is_returned_when_pontryagin_fails(one_mode_arm, monkeypatch):
+    """The direct seed of a problem without limits is a solution of it: where Pontryagin's
+    stages and the fallback fail (here, stand-ins that fail), it is returned, labelled."""
+    nan_guess = np.full((2 * 8, 5), np.nan)
+
+    def failed_warm_start(canonical, guess, tol, max_nodes):
+        return solve_canonical(canonical, np.linspace(0.0, 3.0, 5), nan_guess,
+                               np.zeros(canonical.n_parameters))
+
+    def no_rescue(problem, tol, max_nodes, say):
+        with pytest.warns(pinflex.ConvergenceWarning):
+            direct = pinflex.solve_direct(problem, 10, max_iterations=1)
+        return fallback.Rescue(direct, None, {"direct": direct.summary()})
+
+    monkeypatch.setattr(strategy, "warm_start", failed_warm_start)
+    monkeypatch.setattr(strategy, "direct_rescue", no_rescue)
+    monkeypatch.setattr(strategy, "_branch_seeds", lambda *args: None)
+    problem = _problem(one_mode_arm, 3.0)
+    solution = pinflex.solve(problem, tol=1e-3, branches=False)
+    assert solution.converged and solution.method == "direct"
+    seed = solution.diagnostics["branches"][0]
+    assert seed["stage"] == Stage.DIRECT_SEED and seed["converged"]
+    assert solution.cost == pytest.approx(seed["cost"], rel=1e-9)

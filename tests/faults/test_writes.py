@@ -147,6 +147,58 @@ def test_a_damaged_point_is_solved_again_on_resume(problem, solution, solved, tm
     assert sorted(r["index"] for r in load_sweep(out).records) == [0, 1, 2]
 
 
+def _edit_record(out: Path, index: int, **fields: object) -> None:
+    path = out / "sweep.jsonl"
+    records = [json.loads(line) for line in path.read_text().splitlines()]
+    for record in records:
+        if record["index"] == index:
+            record.update(fields)
+            for name in [k for k, v in fields.items() if v is _GONE]:
+                del record[name]
+    path.write_text("".join(json.dumps(r) + "\n" for r in records))
+
+
+_GONE = object()
+
+
+@pytest.mark.parametrize(("damage", "solved_again"), [
+    ("record status 42", []),        # the record skipped, the point recovered from its files
+    ("record without status", []),
+    ("record metrics null", []),
+    ("record weights a list", []),
+    ("point json a list", [20.0]),   # the files damaged: solved again
+    ("bytes not UTF-8", []),
+    ("manifest a list", []),         # the records untrusted, the points recovered from files
+])
+def test_hand_edited_sweep_files_do_not_stop_the_resume(problem, solved, tmp_path, damage,
+                                                        solved_again):
+    """A file edited by hand or garbled is damage like any other: what it no longer vouches
+    for is solved again, and the resume goes on (before: AttributeError, KeyError,
+    UnicodeDecodeError, ValueError, on every rerun)."""
+    out = tmp_path / "sweep"
+    run_sweep(problem, out)
+    if damage == "record status 42":
+        _edit_record(out, 1, status=42)
+    elif damage == "record without status":
+        _edit_record(out, 1, status=_GONE)
+    elif damage == "record metrics null":
+        _edit_record(out, 1, metrics=None)
+    elif damage == "record weights a list":
+        _edit_record(out, 1, weights=[20.0, 1.0, 50.0])
+    elif damage == "point json a list":
+        _point_path(out, 1).with_suffix(".json").write_text("[]")
+    elif damage == "bytes not UTF-8":
+        with open(out / "sweep.jsonl", "ab") as records:
+            records.write(b"\xff\xfe{not json\n")
+    else:
+        (out / "sweep.json").write_text("[]")
+    solved.clear()
+    result = run_sweep(problem, out)
+    assert solved == solved_again
+    assert result.converged and sorted(r["index"] for r in result.records) == [0, 1, 2]
+    assert all(r["status"] == "converged" for r in load_sweep(out).records)
+
+
 def test_a_corrupt_point_of_an_unrecorded_chain_does_not_stop_the_resume(problem, solved,
                                                                          tmp_path):
     out = tmp_path / "sweep"

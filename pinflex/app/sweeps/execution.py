@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ...errors import ConvergenceWarning, PinflexError
 from ...ocp.problem import Problem
-from ...results.solution import Solution, load_solution
+from ...results.solution import Solution, load_solution, npz_path
 from ...solvers.pool import worker_pool
 from .files import DAMAGED, RECORDS, _append, _point_path
 from .grid import _with_weights
@@ -84,11 +84,21 @@ def _solve_one(problem: Problem, index: int, weights: dict, tol: float, branches
                 solution.save(path)
             except OSError as exc:
                 status, reason = "failed", f"cannot write {path}: {exc.strerror or exc}"
+                _discard(path)
     except Exception as exc:  # recorded; the chain goes on
         status, metrics, reason = "failed", {}, _raised(exc)
     record = _record(index, weights, status, reason, metrics, time.perf_counter() - start, -1,
                      guess is not None, saved)
     return record, solution
+
+
+def _discard(path: Path) -> None:
+    """Whatever of a point's pair a failed save left, removed (best effort, the disk may be
+    full or gone): the resume then finds no solution and solves the point again."""
+    npz = npz_path(path)
+    for file in (npz, npz.with_suffix(".json")):
+        with contextlib.suppress(OSError):
+            file.unlink(missing_ok=True)
 
 
 def _saved_guess(out: str | None, guess_index: int | None) -> Solution | None:

@@ -15,7 +15,7 @@ from ...errors import InputError, PinflexError
 from ...io.atomic import is_partial, write_json, write_text
 from ...results.solution import file_digest, json_value, load_solution, npz_path
 from .grid import _key
-from .records import _failure, _record, point_metrics
+from .records import STATUSES, _failure, _record, point_metrics
 
 FORMAT_VERSION = 1
 MANIFEST, RECORDS, POINTS = "sweep.json", "sweep.jsonl", "points"
@@ -70,16 +70,16 @@ def _resume(out: Path, description: dict, points: list[dict], tol: float) -> dic
     tolerance; ``sweep.jsonl`` rewritten with the records read and those recovered. A record
     whose solution file is damaged or missing is dropped: that point is solved again."""
     manifest_path, records_path = out / MANIFEST, out / RECORDS
-    try:
-        old = json.loads(manifest_path.read_text())
-    except ValueError as exc:
-        raise InputError(f"{manifest_path} is unreadable ({exc}); pass resume=False "
-                         "to start afresh") from None
-    if _canonical(old.get("problem")) != _canonical(description) or old.get("tol") != tol:
+    old = _read_manifest(manifest_path)
+    if old is not None and (_canonical(old.get("problem")) != _canonical(description)
+                            or old.get("tol") != tol):
         raise InputError(f"{out} holds a sweep of another problem or tolerance; pass "
                          "resume=False (--restart) to replace it, or another folder")
     position = {_key(p): i for i, p in enumerate(points)}
-    kept = [r for r in _read_records(records_path).values()
+    # a damaged manifest cannot vouch for the records: then only the points whose own files
+    # hold this problem are kept (recovered below)
+    records = _read_records(records_path) if old is not None else {}
+    kept = [r for r in records.values()
             if not r.get("solution") or _intact(out / r["solution"])]
     done: dict[int, dict] = {}
     for record in kept:
@@ -87,7 +87,7 @@ def _resume(out: Path, description: dict, points: list[dict], tol: float) -> dic
         if i is not None:
             done[i] = dict(record, index=i, resumed=True)
     for i, weights in enumerate(points):
-        if i not in done and (recovered := _recover(out, i, weights)) is not None:
+        if i not in done and (recovered := _recover(out, i, weights, description)) is not None:
             done[i] = recovered
             kept.append(recovered)
     # rewritten whole: a line torn by the interruption goes, and so do the records of damaged
@@ -96,15 +96,17 @@ def _resume(out: Path, description: dict, points: list[dict], tol: float) -> dic
     return done
 
 
-def _recover(out: Path, index: int, weights: dict) -> dict | None:
+def _recover(out: Path, index: int, weights: dict, description: dict) -> dict | None:
     """The record of a point whose solution was saved but whose chain never returned; None if
-    there is none, or it is damaged (then the point is solved again)."""
+    there is none, it is damaged, or it is of another problem (then the point is solved
+    again)."""
     path = _point_path(out, index)
     if not _intact(path):
         return None
     try:
         meta = json.loads(path.with_suffix(".json").read_text())
-        if _key(meta["problem"]["weights"]) != _key(weights):
+        if (_key(meta["problem"]["weights"]) != _key(weights)
+                or _canonical(meta["problem"]) != _canonical(description)):
             return None
         solution = load_solution(path)
     except DAMAGED:
@@ -127,6 +129,8 @@ def _intact(path: Path) -> bool:
     meta_path = npz.with_suffix(".json")
     try:
         meta = json.loads(meta_path.read_text())
+        if not isinstance(meta, dict):
+            return False
         digest = meta.get("arrays_sha256")
         if digest is not None:
             return file_digest(npz) == digest
@@ -142,15 +146,36 @@ def _read_records(path: Path) -> dict[tuple, dict]:
     records: dict[tuple, dict] = {}
     if not path.is_file():
         return records
-    for line in path.read_text().splitlines():
-        if not line.strip():
-            continue
+    for line in path.read_bytes().splitlines():
         try:
             record = json.loads(line)
-            records[_key(record["weights"])] = record
-        except (ValueError, KeyError, TypeError):
+        except ValueError:             # torn, garbled or not UTF-8
             continue
+        if _well_formed(record):
+            records[_key(record["weights"])] = record
     return records
+
+
+#: A record's fields and the types a resume relies on (a record edited by hand or garbled
+#: otherwise is skipped, and its point solved again).
+_RECORD_FIELDS = {"weights": dict, "status": str, "metrics": dict, "solution": (str, type(None))}
+
+
+def _well_formed(record: object) -> bool:
+    return (isinstance(record, dict)
+            and all(isinstance(record.get(name), kind) for name, kind in _RECORD_FIELDS.items())
+            and record["status"] in STATUSES
+            and all(isinstance(v, int | float) and not isinstance(v, bool)
+                    for v in record["weights"].values()))
+
+
+def _read_manifest(path: Path) -> dict | None:
+    """The sweep's manifest, or None where it is unreadable or not a mapping."""
+    try:
+        manifest = json.loads(path.read_bytes())
+    except (OSError, ValueError):
+        return None
+    return manifest if isinstance(manifest, dict) else None
 
 
 def _append(path: Path, record: dict) -> None:

@@ -3,6 +3,7 @@ or a list's nearest-neighbour tour in log-weight space cut into pieces."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Mapping, Sequence
@@ -17,7 +18,9 @@ def weight_points(problem: Problem, weights: Sequence | Mapping[str, Sequence[fl
                   chain_length: int = 5) -> tuple[list[dict], list[list[int]]]:
     """The weight sets as dicts and their chains (lists of indices, neighbours in order)."""
     kind = problem.weights_type
-    names = list(kind.__dataclass_fields__) if kind is not None else list(problem.costs.weights)
+    # dataclasses.fields: the weights themselves, not a ClassVar such as Weights.TERMS
+    names = ([f.name for f in dataclasses.fields(kind)] if kind is not None
+             else list(problem.costs.weights))
     base = dict(vars(problem.weights) if kind is not None else problem.weights)
     if isinstance(weights, Mapping):
         kind_name = kind.__name__ if kind is not None else "the problem"

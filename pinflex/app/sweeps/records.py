@@ -8,6 +8,9 @@ from scipy.integrate import simpson
 
 from ...results.solution import Solution
 
+#: The values of a record's ``status``.
+STATUSES = ("converged", "failed")
+
 #: The measures of a point that can be objectives (all minimised), with their units.
 OBJECTIVES = {
     "peak_deflection_mm": "max |delta|, mm",

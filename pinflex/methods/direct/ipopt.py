@@ -105,6 +105,7 @@ def _callback(casadi, name: str, sizes: list[int], n_out: int, function, pattern
 
         def eval(self, arg):
             try:
+                deadline.check()    # IPOPT itself checks max_wall_time between iterations only
                 values = np.atleast_1d(self.evaluate([np.asarray(a).ravel() for a in arg]))
             except STAGE_FAILURES as exc:
                 failed.append(f"{self.name()}: {type(exc).__name__}: {exc}")
