@@ -422,7 +422,7 @@ def _sampled_path(reader: _Reader, document: dict, csv: Path) -> SampledPath:
     if not csv.is_file():
         raise InputError(f"{where}: {'not found' if not csv.exists() else 'not a file'}")
     try:
-        text = csv.read_text(encoding="utf-8")
+        text = csv.read_text(encoding="utf-8-sig")    # with or without the BOM that Excel writes
     except UnicodeDecodeError as exc:
         raise InputError(f"{where}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     except OSError as exc:

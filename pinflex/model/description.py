@@ -395,6 +395,9 @@ def parse_urdf_file(path: str | Path) -> etree._ElementTree:
     """Parse a URDF file into an XML tree; a missing file or malformed XML is a ModelError."""
     path = Path(path)
     if not path.is_file():
+        if path.exists():
+            raise ModelError(f"URDF {path} is not a file"
+                             f"{' (a folder)' if path.is_dir() else ''}")
         raise ModelError(f"URDF file not found: {path}")
     try:
         tree = etree.parse(str(path), etree.XMLParser(remove_comments=True))

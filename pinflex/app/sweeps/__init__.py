@@ -67,6 +67,7 @@ from ...errors import InputError
 from ...io.atomic import write_json
 from ...io.serialisation import problem_to_dict
 from ...methods.pontryagin import default_workers
+from ...model.checks import count
 from ...ocp.problem import Problem
 from ...solvers.pool import stop_pool
 from .execution import _own_pool, _solve_chain
@@ -127,6 +128,8 @@ def sweep(problem: Problem, weights: Sequence | Mapping[str, Sequence[float]],
     chain_length : a list's chains' longest (a grid's chains are its rows).
     """
     objectives = _checked(problem, tol, objectives, chain_length)
+    if max_workers is not None:
+        count(max_workers, "max_workers")
     points, chains = weight_points(problem, weights, chain_length)
     # the manifest that a resume checks against: only a problem with a file description
     description = problem_to_dict(problem) if out is not None else {"kind": problem.kind}

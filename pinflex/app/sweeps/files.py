@@ -37,7 +37,7 @@ def _prepare(out: Path, description: dict, points: list[dict], tol: float,
     try:
         (out / POINTS).mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise InputError(f"cannot create the folder {out}: {exc.strerror or exc}") from None
+        raise InputError(f"cannot create the folder {out / POINTS}: {exc.strerror or exc}") from None
     manifest = {"format": FORMAT_VERSION, "problem": description, "tol": tol, "weights": points}
     manifest_path = out / MANIFEST
     try:

@@ -7,6 +7,7 @@ import dataclasses
 import itertools
 import math
 from collections.abc import Mapping, Sequence
+from numbers import Real
 
 import numpy as np
 
@@ -51,10 +52,12 @@ def _grid_points(weights: Mapping[str, Sequence[float]], names: list[str], base:
         if name not in names:
             raise InputError(f"{kind_name} has no weight {name!r}; its weights are "
                              f"{', '.join(names)}")
-        try:
-            values = list(np.atleast_1d(np.asarray(values, dtype=float)).ravel())
-        except (TypeError, ValueError):
-            raise InputError(f"the values of {name} must be numbers, got {values!r}") from None
+        if isinstance(values, np.ndarray):
+            values = values.ravel().tolist()
+        flat = values if isinstance(values, Sequence) and not isinstance(values, str) else [values]
+        if not all(isinstance(v, Real) and not isinstance(v, bool | np.bool_) for v in flat):
+            raise InputError(f"the values of {name} must be a list of numbers, got {values!r}")
+        values = [float(v) for v in flat]
         if not values:
             raise InputError(f"no values given for {name}")
         axes[name] = [float(v) for v in values]
