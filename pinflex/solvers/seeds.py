@@ -11,15 +11,18 @@ coarse tolerance, with a weight continuation if that fails.
 from __future__ import annotations
 
 import itertools
+import math
 import multiprocessing
 import threading
 import warnings
 from collections.abc import Callable
+from concurrent.futures import TimeoutError as FuturesTimeout
 from dataclasses import replace
 
 import numpy as np
 
 from ..errors import ConvergenceWarning
+from ..methods import deadline
 from ..methods.guesses import initial_guess
 from ..methods.pontryagin import BVPResult, Pontryagin
 from ..ocp.kinematics import inverse_kinematics
@@ -87,7 +90,11 @@ def in_processes(function: Callable, arguments: list[tuple], workers: int) -> li
         pool = worker_pool(min(workers, len(arguments)))
         try:
             futures = [pool.submit(_task, id(key), k) for k in range(len(arguments))]
-            results = [future.result() for future in futures]
+            results = [future.result(timeout=_wait()) for future in futures]
+        except FuturesTimeout:
+            # a worker inside one long IPOPT iteration, past the limit it checks itself
+            stop_pool(pool)
+            raise deadline.TimeLimitReached("the solve's time limit was reached") from None
         except BaseException:
             stop_pool(pool)  # Ctrl-C: the workers, deaf to it inside IPOPT, are stopped here
             raise
@@ -96,6 +103,17 @@ def in_processes(function: Callable, arguments: list[tuple], workers: int) -> li
     finally:
         with _TASKS_LOCK:
             del _TASKS[id(key)]
+
+
+#: How long past the time limit the workers may take to stop by themselves (s).
+STOP_GRACE = 1.0
+
+
+def _wait() -> float | None:
+    """How long to wait for a worker's result: until the time limit and the grace (None: no
+    limit)."""
+    left = deadline.remaining()
+    return None if math.isinf(left) else max(left, 0.0) + STOP_GRACE
 
 
 _TASKS: dict[int, tuple[Callable, list[tuple]]] = {}

@@ -253,3 +253,15 @@ def test_a_converged_direct_seed_is_returned_when_pontryagin_fails(one_mode_arm,
     seed = solution.diagnostics["branches"][0]
     assert seed["stage"] == Stage.DIRECT_SEED and seed["converged"]
     assert solution.cost == pytest.approx(seed["cost"], rel=1e-9)
+
+
+def test_seed_workers_past_the_time_limit_are_stopped():
+    """A worker stuck in one long step (an IPOPT iteration of a large arm, here a sleep) past
+    the time limit is stopped by its parent, and the stage ends at the limit."""
+    from pinflex.methods import deadline
+    from pinflex.solvers.seeds import STOP_GRACE, in_processes
+
+    start = time.monotonic()
+    with deadline.time_limit(0.5), pytest.raises(deadline.TimeLimitReached):
+        in_processes(time.sleep, [(30.0,), (30.0,)], 2)
+    assert time.monotonic() - start < 0.5 + STOP_GRACE + 2.0
