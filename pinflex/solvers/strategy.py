@@ -18,7 +18,12 @@ The strategy, all automatic, as stages:
 
 A solve that does not converge returns a :class:`pinflex.Solution` with ``converged = False``,
 ``diagnostics["failure_kind"]`` (:class:`.outcome.Failure`) and the account in
-``diagnostics["failure"]``, and warns with :class:`pinflex.ConvergenceWarning`.
+``diagnostics["failure"]``, and warns with :class:`pinflex.ConvergenceWarning`; it does not
+raise for a problem it cannot solve (a stage's numerical failure is a failed stage,
+:mod:`pinflex.methods.failures`). Where Pontryagin's stages fail but a direct solution of the
+problem converged (the fallback's, or the seed of a problem without limits), that solution is
+returned instead, ``solution.method == "direct"``, with Pontryagin's failure in
+``diagnostics["pontryagin_failure"]``.
 """
 
 from __future__ import annotations
@@ -72,8 +77,9 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
     solve that needs more is diverging). ``workers`` processes share the seeds and the
     evaluations on large meshes (default: the CPUs available, at most 4; 1 inside a pool of
     your own). ``time_limit`` (s, None: none) bounds the whole solve: a stage still running
-    then stops, and the solve returns as failed (``failure_kind`` "time_limit") within about a
-    second of it.
+    then stops, and the solve returns as failed (``failure_kind`` "time_limit") after the step
+    in progress (docs/architecture.md, "The time limit"). A problem that cannot be evaluated at
+    its own initial guess is an :class:`~pinflex.InputError` before any stage.
     """
     _check_problem(problem)
     tol, coarse_tol, max_nodes, coarse_max_nodes, workers, seed, time_limit = solve_keywords(
