@@ -1,12 +1,12 @@
 """Ctrl-C ends a command within :data:`GRACE` s, with exit status 130, whatever it is doing.
 
 The first SIGINT raises :class:`KeyboardInterrupt` as Python's own handler does, so that the
-command unwinds: pools are stopped (:func:`pinflex.solvers.pool.stop_pool`), locks released,
+command unwinds: pools are stopped (:func:`pinflex.methods.pool.stop_pool`), locks released,
 and what was finished stays (every file is written atomically). But a solve inside IPOPT
 catches that exception itself (CasADi turns it into a failed solve) and the command would go
 on; so the same SIGINT also starts a watchdog that ends the process with status 130 if it is
 still alive :data:`GRACE` s later. Then its pool workers die with it (they ask the kernel for
-that, :func:`pinflex.solvers.pool.worker_pool`).
+that, :func:`pinflex.methods.pool.worker_pool`).
 """
 
 from __future__ import annotations

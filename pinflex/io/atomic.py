@@ -26,8 +26,15 @@ PARTIAL = ".part"
 def _partial_name(target: Path) -> Path:
     """A fresh hidden name beside ``target`` that ends with its suffix (numpy's ``savez`` adds
     .npz to a name without it, matplotlib picks the format from it)."""
-    tag = f"{os.getpid()}-{secrets.token_hex(4)}"
-    return target.with_name(f".{target.name}.{tag}{PARTIAL}{target.suffix}")
+    tag = f"{os.getpid()}-{secrets.token_hex(4)}{PARTIAL}{target.suffix}"
+    # the partial's name is the target's and some 30 bytes more: shorten the target's part so
+    # that a name the file system takes (255 bytes) still gets a partial
+    stem = target.name.encode()[:_NAME_MAX - len(tag.encode()) - 2].decode(errors="ignore")
+    return target.with_name(f".{stem}.{tag}")
+
+
+#: The longest file name (bytes) of the file systems pinflex writes to.
+_NAME_MAX = 255
 
 
 def is_partial(path: Path) -> bool:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import zipfile
 import zlib
 from dataclasses import dataclass, field
@@ -240,7 +241,11 @@ class Solution(TrajectoryMeasures):
 def npz_path(path: str | Path) -> Path:
     """A solution's array file: ``path`` with .npz in place of .npz or .json, else after its
     name (so that "run-0.05" is "run-0.05.npz", not "run-0.npz")."""
+    if not isinstance(path, str | os.PathLike) or isinstance(path, bytes):
+        raise InputError(f"a solution's path must be a str or Path, got {type(path).__name__}")
     path = Path(path)
+    if path.name in ("", ".", ".."):
+        raise InputError(f"a solution's path must name a file, got {str(path)!r}")
     if path.suffix in (".npz", ".json"):
         return path.with_suffix(".npz")
     return path.with_name(path.name + ".npz")
@@ -259,8 +264,6 @@ def load_solution(path: str | Path) -> Solution:
     inconsistent shapes, times that do not increase, non-finite values in a converged solution)
     is an :class:`~pinflex.errors.InputError` naming the file and the defect; so is a pair whose
     JSON holds another npz's digest (a save that a kill left half done)."""
-    if not isinstance(path, str | Path):
-        raise InputError(f"load_solution takes a path (str or Path), got {type(path).__name__}")
     path = npz_path(path)
     meta_path = path.with_suffix(".json")
     if not path.is_file() or not meta_path.is_file():
@@ -302,7 +305,7 @@ def _read_meta(meta_path: Path) -> dict:
     converged flag."""
     try:
         meta = json.loads(meta_path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise InputError(f"{meta_path} is not a pinflex solution: not readable JSON "
                          f"({exc})") from None
     if not isinstance(meta, dict):

@@ -11,7 +11,10 @@ import numpy as np
 from ..errors import InputError
 from ..model.checks import callable_or_none, count, flag, fraction, positive, real_array
 
-__all__ = ["direct_keywords", "solve_keywords"]
+__all__ = ["SMALLEST_TOL", "direct_keywords", "solve_keywords"]
+
+#: solve_bvp raises a smaller tol to this itself (with a warning): 100 machine epsilons.
+SMALLEST_TOL = 100 * float(np.finfo(float).eps)
 
 
 def solve_keywords(tol: object, coarse_tol: object, max_nodes: object, coarse_max_nodes: object,
@@ -28,7 +31,11 @@ def solve_keywords(tol: object, coarse_tol: object, max_nodes: object, coarse_ma
     seed = "direct" if seed is None else seed
     if seed not in ("branches", "direct"):
         raise InputError(f"seed must be 'branches' or 'direct', got {seed!r}")
-    return (fraction(tol, "tol"), fraction(coarse_tol, "coarse_tol"),
+    tol = fraction(tol, "tol")
+    if tol < SMALLEST_TOL:
+        raise InputError(f"tol = {tol:g} is below what solve_bvp resolves in double precision "
+                         f"(100 machine epsilons, {SMALLEST_TOL:.3g})")
+    return (tol, fraction(coarse_tol, "coarse_tol"),
             count(max_nodes, "max_nodes", 2), count(coarse_max_nodes, "coarse_max_nodes", 2),
             None if workers is None else count(workers, "workers"), seed,
             None if time_limit is None else positive(time_limit, "time_limit", "s", "time"))

@@ -47,17 +47,22 @@ def _refined_solve(canonical: Pontryagin, start: BVPResult, tol: float, max_node
                    scale: np.ndarray, workers: int) -> BVPResult:
     """solve_bvp at ``tol`` from ``start`` on the mesh predicted from its residuals (on its
     own mesh where the prediction exceeds max_nodes)."""
-    t = predicted_mesh(start.t, start.residuals, tol)
-    t = t if t.size <= max_nodes else start.t
+    t = predicted_mesh(start.t, start.residuals, tol, max_nodes=max_nodes)
+    t = start.t if t is None else t
     return solve_from_close(canonical, t, start.interpolant(t), start.parameters, tol, max_nodes,
                             scale, workers)
 
 
 def predicted_mesh(t: np.ndarray, residuals: np.ndarray, tol: float, order: float = 3.0,
-                   safety: float = 0.5) -> np.ndarray:
+                   safety: float = 0.5, max_nodes: int | None = None) -> np.ndarray | None:
     """A mesh on which solve_bvp's residuals should fall below ``tol``: each interval of t
     (m,) with relative residual r_i (m - 1,) split evenly into ceil((r_i / (safety tol))^(1/
-    order)) parts, the residual of its collocation falling as h^order."""
-    parts = np.maximum(1, np.ceil((residuals / (safety * tol)) ** (1.0 / order))).astype(int)
+    order)) parts, the residual of its collocation falling as h^order. None where that mesh
+    would exceed ``max_nodes`` (a tol far below what the residuals allow)."""
+    with np.errstate(over="ignore"):
+        parts = np.maximum(1.0, np.ceil((residuals / (safety * tol)) ** (1.0 / order)))
+    if max_nodes is not None and not parts.sum() + 1 <= max_nodes:     # inf and nan too
+        return None
+    parts = parts.astype(int)
     pieces = [np.linspace(a, b, k + 1)[:-1] for a, b, k in zip(t[:-1], t[1:], parts)]
     return np.concatenate([*pieces, t[-1:]])

@@ -25,13 +25,13 @@ from ..errors import ConvergenceWarning
 from ..methods import deadline
 from ..methods.guesses import initial_guess
 from ..methods.pontryagin import BVPResult, Pontryagin
+from ..methods.pool import stop_pool, worker_pool
 from ..ocp.kinematics import inverse_kinematics
 from ..ocp.problem import Problem
 from ..results.direct_solution import DirectSolution
 from .bvp import probed_solve
 from .continuation import weight_continuation
 from .direct import solve_direct
-from .pool import stop_pool, worker_pool
 from .records import Stage, trial_record
 
 __all__ = ["SEED_INTERVALS", "SEED_ITERATIONS", "branch_candidates", "coarse_solves",

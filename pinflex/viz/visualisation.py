@@ -108,8 +108,12 @@ def export_html(motion: object, path: str | os.PathLike, *, magnification: float
     cannot write. The file holds meshcat's viewer (from the installed ``meshcat`` package) and
     the scene; it fetches nothing when opened.
     """
-    options = _Options(magnification=_positive(magnification, "magnification"),
-                       fps=_positive(fps, "fps"), segments=_segment_count(segments))
+    magnification = _positive(magnification, "magnification")
+    if magnification > MAX_MAGNIFICATION:
+        raise InputError(f"magnification must be at most {MAX_MAGNIFICATION:g} (a micrometre "
+                         f"drawn as a metre), got {magnification:g}")
+    options = _Options(magnification=magnification, fps=_positive(fps, "fps"),
+                       segments=_segment_count(segments))
     read = _read_motion(motion)
     line = None if desired_path is None else _desired_path(desired_path)
     target = _output_path(path)
@@ -140,6 +144,10 @@ class _Motion:
     dq: np.ndarray | None
     desired_tip: Callable[[np.ndarray], np.ndarray] | None
     converged: bool = True      # False for a failed solve: the page's title says so
+
+
+#: Beyond this the drawn deflection leaves the page's float32 geometry.
+MAX_MAGNIFICATION = 1e6
 
 
 def _positive(value: object, name: str) -> float:

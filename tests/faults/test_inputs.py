@@ -413,3 +413,54 @@ def test_load_solution_takes_a_path(path):
     with pytest.raises(InputError) as info:
         pinflex.load_solution(path)
     assert type(path).__name__ in str(info.value)
+
+
+def test_a_tolerance_below_double_precision_is_refused(problem):
+    """tol = 1e-300 (before: an integer overflow in the predicted mesh, a traceback)."""
+    with pytest.raises(InputError) as info:
+        pinflex.solve(problem, tol=1e-300)
+    assert "tol" in str(info.value)
+
+
+def test_a_json_of_nested_brackets_is_refused(saved):
+    saved.with_suffix(".json").write_text("[" * 100000 + "]" * 100000)
+    with pytest.raises(InputError) as info:
+        pinflex.load_solution(saved)
+    assert saved.with_suffix(".json").name in str(info.value)
+
+
+@pytest.mark.parametrize("path", [None, 5, b"/tmp/x", "", "."])
+def test_a_solution_is_saved_to_a_file_path_only(saved, path):
+    solution = pinflex.load_solution(saved)
+    with pytest.raises(InputError):
+        solution.save(path)
+
+
+def test_a_long_file_name_is_written_atomically(saved, tmp_path):
+    """The partial file's name is longer than the target's: still under 255 bytes."""
+    solution = pinflex.load_solution(saved)
+    target = tmp_path / ("x" * 240)
+    loaded = pinflex.load_solution(solution.save(target))
+    assert loaded.cost == solution.cost
+
+
+@pytest.mark.parametrize("keywords, named", [
+    ({"out": ""}, "out"), ({"out": 5}, "out"), ({"executor": object()}, "executor"),
+    ({"progress": 5}, "progress"), ({"max_workers": 0}, "max_workers"),
+    ({"chain_length": 0}, "chain_length"),
+])
+def test_sweep_refuses_wrong_arguments_before_any_work(problem, tmp_path, monkeypatch,
+                                                       keywords, named):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(InputError) as info:
+        pinflex.sweep(problem, {"w_phi": [1.0, 2.0]}, **keywords)
+    assert named in str(info.value)
+    assert list(tmp_path.iterdir()) == []                 # nothing written, not even here
+
+
+def test_a_magnification_beyond_the_page_is_refused(saved, tmp_path):
+    from pinflex.viz.visualisation import export_html
+
+    with pytest.raises(InputError) as info:
+        export_html(pinflex.load_solution(saved), tmp_path / "a.html", magnification=1e300)
+    assert "magnification" in str(info.value)

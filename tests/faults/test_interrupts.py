@@ -176,3 +176,34 @@ def test_ctrl_c_swallowed_in_a_block_that_then_ends_is_still_an_interruption():
             signal.raise_signal(signal.SIGINT)
         except KeyboardInterrupt:
             pass  # swallowed, and the block goes on to its end
+
+
+EVALUATION_POOL = """
+import sys, time
+import numpy as np
+import pinflex
+from pinflex.methods.pontryagin import CanonicalSystem, Pontryagin
+arm = pinflex.load_paper_arm(n_modes=1)
+problem = pinflex.PointToPoint(arm, pinflex.Tip(1.4, 0.0), pinflex.Tip(1.27, 0.1), 3.0)
+system = CanonicalSystem(Pontryagin(problem), workers=3)
+assert system._start_pool()
+system._pool.submit(time.sleep, 0.0).result()      # the workers are forked on demand
+print(" ".join(str(p) for p in system._pool._processes), flush=True)
+time.sleep(60)
+"""
+
+
+def test_sigkill_mid_refinement_takes_the_evaluation_workers_along(tmp_path):
+    """The canonical system's own pool (large meshes' evaluations, forked by the final
+    refinement) dies with its parent too (before: a worker orphaned for good)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    process = subprocess.Popen([sys.executable, "-c", EVALUATION_POOL], cwd=tmp_path, env=env,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    workers = {int(pid) for pid in process.stdout.readline().split()}
+    assert workers and alive(workers) == workers, process.stderr.read()
+    process.kill()
+    process.wait(timeout=10)
+    deadline = time.monotonic() + PROMPT
+    while alive(workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not alive(workers)

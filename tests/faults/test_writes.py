@@ -320,3 +320,31 @@ def test_a_write_failing_after_the_solve_keeps_the_solution(solution, tmp_path, 
     (kept,) = kept_in.iterdir()
     assert len(err.splitlines()) == 1 and str(kept) in err
     np.testing.assert_array_equal(load_solution(kept / "p").x, solution.x)
+
+
+@pytest.mark.parametrize("damage", ["a metric a string", "a metric null", "a metric a list",
+                                    "nested brackets", "the solution another point's"])
+def test_records_that_lie_do_not_stop_the_resume(problem, solved, tmp_path, damage):
+    """A record whose measures are not numbers, a file of nested brackets, a record naming
+    another point's solution: skipped, the point taken from its own files (before: format and
+    Pareto errors, RecursionError, another point's solution kept for this one)."""
+    out = tmp_path / "sweep"
+    run_sweep(problem, out)
+    metrics = json.loads((out / "sweep.jsonl").read_text().splitlines()[1])["metrics"]
+    if damage == "a metric a string":
+        _edit_record(out, 1, metrics=dict(metrics, cost="abc"))
+    elif damage == "a metric null":
+        _edit_record(out, 1, metrics=dict(metrics, cost=None))
+    elif damage == "a metric a list":
+        _edit_record(out, 1, metrics=dict(metrics, peak_deflection_mm=[1.0]))
+    elif damage == "nested brackets":
+        _point_path(out, 2).with_suffix(".json").write_text("[" * 100000 + "]" * 100000)
+    else:
+        _edit_record(out, 1, solution=str(_point_path(out, 2)))
+    solved.clear()
+    result = run_sweep(problem, out)
+    assert solved == ([30.0] if damage == "nested brackets" else [])
+    assert result.converged
+    by_index = {r["index"]: r for r in load_sweep(out).records}
+    assert by_index[1]["solution"] == str(_point_path(out, 1).relative_to(out))
+    assert load_solution(out / by_index[1]["solution"]).problem.weights.w_phi == 20.0

@@ -33,7 +33,7 @@ Design:
   resumed part-way warm-starts from its last saved solution.
 - **Interruptions.** Ctrl-C stops this machine's pool at once (its workers are killed: IPOPT in
   a worker does not see the signal), and a killed sweep's workers die with it
-  (:mod:`pinflex.solvers.pool`); what was finished is kept.
+  (:mod:`pinflex.methods.pool`); what was finished is kept.
 - **Names.** ``pinflex.sweep`` is the function, this package ``pinflex.app.sweeps``:
   ``from pinflex.app.sweeps import pareto_front, load_sweep``.
 - **Failures.** A point that does not converge or raises is recorded with ``status`` "failed"
@@ -57,6 +57,7 @@ The package, one concept a module (none imports the package itself):
 from __future__ import annotations
 
 import contextlib
+import os
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
@@ -67,9 +68,9 @@ from ...errors import InputError
 from ...io.atomic import write_json
 from ...io.serialisation import problem_to_dict
 from ...methods.pontryagin import default_workers
-from ...model.checks import count
+from ...methods.pool import stop_pool
+from ...model.checks import callable_or_none, count, fraction
 from ...ocp.problem import Problem
-from ...solvers.pool import stop_pool
 from .execution import _own_pool, _solve_chain
 from .execution import _solve_point as _solve_point
 from .files import FORMAT_VERSION as FORMAT_VERSION
@@ -127,9 +128,8 @@ def sweep(problem: Problem, weights: Sequence | Mapping[str, Sequence[float]],
     branches : passed to :func:`pinflex.solve` (one guess per elbow branch at a cold start).
     chain_length : a list's chains' longest (a grid's chains are its rows).
     """
-    objectives = _checked(problem, tol, objectives, chain_length)
-    if max_workers is not None:
-        count(max_workers, "max_workers")
+    objectives = _checked(problem, tol, objectives, chain_length, out, executor, progress,
+                          max_workers)
     points, chains = weight_points(problem, weights, chain_length)
     # the manifest that a resume checks against: only a problem with a file description
     description = problem_to_dict(problem) if out is not None else {"kind": problem.kind}
@@ -145,20 +145,27 @@ def sweep(problem: Problem, weights: Sequence | Mapping[str, Sequence[float]],
         return _finish(records, len(points), objectives, out_path, start, description)
 
 
-def _checked(problem: Problem, tol: float, objectives: Sequence[str],
-             chain_length: int) -> tuple[str, ...]:
-    """The arguments of :func:`sweep` checked (:class:`InputError`); the objectives as a
-    tuple."""
+def _checked(problem: Problem, tol: float, objectives: Sequence[str], chain_length: int,
+             out: object, executor: object, progress: object, max_workers: object
+             ) -> tuple[str, ...]:
+    """The arguments of :func:`sweep` checked (:class:`InputError` naming the one at fault);
+    the objectives as a tuple."""
     if not isinstance(problem, Problem):
         raise InputError(f"sweep() takes a pinflex problem, got {type(problem).__name__}")
-    if not (isinstance(tol, int | float) and 0.0 < tol < 1.0):
-        raise InputError(f"tol must lie in (0, 1), got {tol!r}")
-    objectives = tuple(objectives)
+    fraction(tol, "tol")
+    objectives = (objectives,) if isinstance(objectives, str) else tuple(objectives)
     unknown = [name for name in objectives if name not in OBJECTIVES]
     if unknown or not objectives:
         raise InputError(f"unknown objectives {unknown}; expected some of {sorted(OBJECTIVES)}")
-    if not (isinstance(chain_length, int) and chain_length >= 1):
-        raise InputError(f"chain_length must be a positive integer, got {chain_length!r}")
+    count(chain_length, "chain_length")
+    if out is not None and (not isinstance(out, str | os.PathLike) or not str(out)):
+        raise InputError(f"out must be a folder's path or None, got {out!r}")
+    if executor is not None and not callable(getattr(executor, "submit", None)):
+        raise InputError("executor must be a concurrent.futures.Executor (something with "
+                         f"submit), got {type(executor).__name__}")
+    callable_or_none(progress, "progress", "(message: str) -> None")
+    if max_workers is not None:
+        count(max_workers, "max_workers")
     return objectives
 
 

@@ -13,9 +13,9 @@ from concurrent.futures import Executor, ProcessPoolExecutor
 from pathlib import Path
 
 from ...errors import ConvergenceWarning, PinflexError
+from ...methods.pool import worker_pool
 from ...ocp.problem import Problem
 from ...results.solution import Solution, load_solution, npz_path
-from ...solvers.pool import worker_pool
 from .files import DAMAGED, RECORDS, _append, _point_path
 from .grid import _with_weights
 from .records import _failure, _record, point_metrics

@@ -15,13 +15,14 @@ from ...errors import InputError, PinflexError
 from ...io.atomic import is_partial, write_json, write_text
 from ...results.solution import file_digest, json_value, load_solution, npz_path
 from .grid import _key
-from .records import STATUSES, _failure, _record, point_metrics
+from .records import OBJECTIVES, STATUSES, _failure, _record, point_metrics
 
 FORMAT_VERSION = 1
 MANIFEST, RECORDS, POINTS = "sweep.json", "sweep.jsonl", "points"
 #: What reading a damaged solution can raise: pinflex's own error for it, and the low-level
 #: ones of a truncated or garbled file (a torn zip, a bad deflate stream, bad JSON).
-DAMAGED = (PinflexError, OSError, ValueError, KeyError, TypeError, EOFError,
+# RecursionError: json's answer to a file of nested brackets
+DAMAGED = (PinflexError, OSError, ValueError, KeyError, TypeError, EOFError, RecursionError,
            zipfile.BadZipFile, zlib.error)
 
 
@@ -79,8 +80,7 @@ def _resume(out: Path, description: dict, points: list[dict], tol: float) -> dic
     # a damaged manifest cannot vouch for the records: then only the points whose own files
     # hold this problem are kept (recovered below)
     records = _read_records(records_path) if old is not None else {}
-    kept = [r for r in records.values()
-            if not r.get("solution") or _intact(out / r["solution"])]
+    kept = [r for r in records.values() if _vouched(out, r)]
     done: dict[int, dict] = {}
     for record in kept:
         i = position.get(_key(record["weights"]))
@@ -120,6 +120,21 @@ def _recover(out: Path, index: int, weights: dict, description: dict) -> dict | 
     return record
 
 
+def _vouched(out: Path, record: dict) -> bool:
+    """Whether a record's solution, if it names one, is a whole pair in ``out``'s points folder
+    saved for the record's own weights (a record edited to point elsewhere is not)."""
+    if not record["solution"]:
+        return True
+    path = out / record["solution"]
+    if path.resolve().parent != (out / POINTS).resolve() or not _intact(path):
+        return False
+    try:
+        meta = json.loads(npz_path(path).with_suffix(".json").read_text())
+        return _key(meta["problem"]["weights"]) == _key(record["weights"])
+    except DAMAGED:
+        return False
+
+
 def _intact(path: Path) -> bool:
     """Whether the solution saved at ``path`` (no suffix) is a whole pair: both files there,
     the JSON readable and, if it holds the npz's digest (:meth:`Solution.save`), the npz's
@@ -149,7 +164,7 @@ def _read_records(path: Path) -> dict[tuple, dict]:
     for line in path.read_bytes().splitlines():
         try:
             record = json.loads(line)
-        except ValueError:             # torn, garbled or not UTF-8
+        except (ValueError, RecursionError):        # torn, garbled or not UTF-8
             continue
         if _well_formed(record):
             records[_key(record["weights"])] = record
@@ -161,19 +176,33 @@ def _read_records(path: Path) -> dict[tuple, dict]:
 _RECORD_FIELDS = {"weights": dict, "status": str, "metrics": dict, "solution": (str, type(None))}
 
 
+#: The measures every converged record holds (those of sweeps before joint limits lack
+#: joint_violation_rad).
+_MEASURED = OBJECTIVES.keys() - {"joint_violation_rad"}
+
+
 def _well_formed(record: object) -> bool:
-    return (isinstance(record, dict)
+    """A record a resume can use: its fields of their types, its weights and measures numbers
+    (all the objectives, for a converged point)."""
+    if not (isinstance(record, dict)
             and all(isinstance(record.get(name), kind) for name, kind in _RECORD_FIELDS.items())
-            and record["status"] in STATUSES
-            and all(isinstance(v, int | float) and not isinstance(v, bool)
-                    for v in record["weights"].values()))
+            and record["status"] in STATUSES and all(map(_is_number, record["weights"].values()))):
+        return False
+    metrics = record["metrics"]
+    if record["status"] == "converged" and not _MEASURED <= metrics.keys():
+        return False
+    return all(_is_number(metrics[name]) for name in OBJECTIVES.keys() & metrics.keys())
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def _read_manifest(path: Path) -> dict | None:
     """The sweep's manifest, or None where it is unreadable or not a mapping."""
     try:
         manifest = json.loads(path.read_bytes())
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return None
     return manifest if isinstance(manifest, dict) else None
 

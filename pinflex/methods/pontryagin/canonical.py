@@ -30,7 +30,7 @@ import multiprocessing
 import os
 import time
 from abc import ABC, abstractmethod
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,6 +40,7 @@ from scipy.interpolate import make_interp_spline
 from ...errors import InputError
 from .. import deadline
 from ..failures import STAGE_FAILURES, IterateDiverged
+from ..pool import worker_pool
 
 __all__ = ["BVPResult", "CanonicalProblem", "CanonicalSystem", "OptimalControlProblem",
            "default_workers", "rate_scale", "solve_canonical"]
@@ -172,8 +173,9 @@ class CanonicalSystem:
             self.workers = 1
             return False
         try:
-            self._pool = ProcessPoolExecutor(self.workers - 1, multiprocessing.get_context("fork"),
-                                             initializer=_adopt_in_worker, initargs=(self,))
+            # workers that die with this process (a SIGKILL mid-refinement leaves none)
+            self._pool = worker_pool(self.workers - 1, initializer=_adopt_in_worker,
+                                     initargs=(self,))
         except (OSError, ValueError, AssertionError):
             self.workers = 1
             return False
