@@ -70,6 +70,17 @@ def _run(nlp: HermiteSimpson, z0: np.ndarray, tol: float, max_iterations: int,
     return np.asarray(result["x"]).ravel(), np.asarray(result["lam_g"]).ravel(), stats
 
 
+def _evaluate(evaluate, arguments: list, name: str, size: int, failed: list[str]) -> np.ndarray:
+    """``evaluate``'s values at casadi's arguments; NaN (size,) where that fails numerically or
+    the time limit has passed, the reason appended to ``failed``."""
+    try:
+        deadline.check()        # IPOPT itself checks max_wall_time between iterations only
+        return np.atleast_1d(evaluate([np.asarray(a).ravel() for a in arguments]))
+    except STAGE_FAILURES as exc:
+        failed.append(f"{name}: {type(exc).__name__}: {exc}")
+        return np.full(size, np.nan)
+
+
 def _callback(casadi, name: str, sizes: list[int], n_out: int, function, pattern,
               failed: list[str], jacobian=None):
     """A casadi Function of dense column inputs of ``sizes`` computed by ``function`` (numpy
@@ -104,12 +115,7 @@ def _callback(casadi, name: str, sizes: list[int], n_out: int, function, pattern
             return self.output
 
         def eval(self, arg):
-            try:
-                deadline.check()    # IPOPT itself checks max_wall_time between iterations only
-                values = np.atleast_1d(self.evaluate([np.asarray(a).ravel() for a in arg]))
-            except STAGE_FAILURES as exc:
-                failed.append(f"{self.name()}: {type(exc).__name__}: {exc}")
-                values = np.full(self.output.nnz(), np.nan)
+            values = _evaluate(self.evaluate, arg, self.name(), self.output.nnz(), failed)
             if self.output is sparsity:
                 values = values[order]
             return [casadi.DM(self.output, values)]
