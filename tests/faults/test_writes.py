@@ -259,6 +259,8 @@ def test_a_full_disk_during_a_sweep_fails_the_point_with_its_reason(problem, sol
     assert [r["status"] for r in result.records] == ["converged", "failed", "converged"]
     assert os.strerror(errno.ENOSPC) in result.records[1]["reason"]
     assert result.records[2]["warm_start"] and partials(out) == []
+    # its npz, renamed into place before the JSON failed, is gone too: no half pair
+    assert not _point_path(out, 1).with_suffix(".npz").exists()
     monkeypatch.setattr(pinflex.results.solution, "write_json", real)  # room again
     solved.clear()
     assert run_sweep(problem, out).converged and solved == [20.0]  # the point lacking its file
