@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import NonFiniteError
 from .deadline import TimeLimitReached
 
-__all__ = ["STAGE_FAILURES", "IterateDiverged"]
+__all__ = ["STAGE_FAILURES", "IterateDiverged", "judged_arithmetic"]
 
 
 class IterateDiverged(ArithmeticError):
@@ -25,3 +25,10 @@ class IterateDiverged(ArithmeticError):
 #: ArithmeticError holds FloatingPointError, OverflowError, ZeroDivisionError and
 #: :class:`IterateDiverged`.
 STAGE_FAILURES = (TimeLimitReached, ArithmeticError, np.linalg.LinAlgError, NonFiniteError)
+
+
+def judged_arithmetic() -> np.errstate:
+    """numpy's overflow, invalid and division warnings off: inside a stage the iterates are
+    judged (finite, converged) by the method itself, and the warnings on the way to a failed
+    stage would only be noise."""
+    return np.errstate(over="ignore", invalid="ignore", divide="ignore")

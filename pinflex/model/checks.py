@@ -16,17 +16,18 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["callable_or_none", "count", "flag", "fraction", "non_negative", "number", "positive",
-           "real_array"]
+__all__ = ["callable_or_none", "count", "flag", "fraction", "is_number", "non_negative", "number",
+           "positive", "real_array"]
 
 
-def _is_number(value: object) -> bool:
+def is_number(value: object) -> bool:
+    """A Python or numpy int or float, not a bool (nan and inf included)."""
     return isinstance(value, Real) and not isinstance(value, bool | np.bool_)
 
 
 def number(value: object, name: str, expected: str = "a finite number") -> float:
     """``value`` as a finite float."""
-    if not (_is_number(value) and math.isfinite(value)):
+    if not (is_number(value) and math.isfinite(value)):
         raise InputError(f"{name} must be {expected}, got {value!r}")
     return float(value)
 

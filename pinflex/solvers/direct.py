@@ -10,6 +10,7 @@ import numpy as np
 
 from ..errors import ConvergenceWarning, InputError
 from ..methods.direct import HermiteSimpson, run_ipopt
+from ..methods.failures import judged_arithmetic
 from ..ocp.problem import Problem
 from ..results.direct_solution import DirectSolution
 from .arguments import direct_keywords
@@ -43,8 +44,7 @@ def solve_direct(problem: Problem, mesh: int | np.ndarray = 100, tol: float = 1e
     start = time.perf_counter()
     z, multipliers, stats = run_ipopt(nlp, z0, tol, max_iterations, verbose)
     seconds = time.perf_counter() - start
-    # IPOPT's last iterate of a failed run may be far out: its measures are judged, not warned of
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+    with judged_arithmetic():      # IPOPT's last iterate of a failed run may be far out
         solution = _solution(problem, nlp, z, multipliers, stats, seconds, tol)
     if not solution.converged:
         warnings.warn(f"pinflex.solve_direct did not converge: {solution.summary()}",

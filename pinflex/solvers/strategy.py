@@ -37,7 +37,7 @@ import numpy as np
 
 from ..errors import ConvergenceWarning, InputError, NonFiniteError
 from ..methods import deadline
-from ..methods.failures import STAGE_FAILURES
+from ..methods.failures import STAGE_FAILURES, judged_arithmetic
 from ..methods.pontryagin import BVPResult, Pontryagin, Relaxation, default_workers
 from ..ocp.problem import Problem
 from ..results.direct_solution import DirectSolution
@@ -89,10 +89,7 @@ def solve(problem: Problem, tol: float = 1e-6, branches: bool = True,
                    default_workers() if workers is None else workers,
                    progress or (lambda message: None), time.perf_counter())
     diagnostics = {"branches": [], "tol": tol, "coarse_tol": coarse_tol, "time_limit": time_limit}
-    # the stages judge their own iterates (finite, converged), so numpy's overflow warnings on
-    # the way to a failed stage would only be noise
-    with deadline.time_limit(time_limit), np.errstate(over="ignore", invalid="ignore",
-                                                      divide="ignore"):
+    with deadline.time_limit(time_limit), judged_arithmetic():
         try:
             solution = _strategy(problem, branches, guess, fallback, seed, run, diagnostics)
         except STAGE_FAILURES as exc:
@@ -213,9 +210,8 @@ def _check_problem(problem: object) -> None:
     1e-300 s, a constraint rate of 1e300), no stage can start, and the numbers are at fault."""
     if not isinstance(problem, Problem):
         raise InputError(f"solve() takes a pinflex problem, got {type(problem).__name__}")
-    Pontryagin(problem)
     try:
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        with judged_arithmetic():    # its transcription refuses what the principle cannot take
             guess = guess_solution(_free(problem), {})
         if not (np.isfinite(guess.hamiltonian).all() and np.isfinite(guess.cost)):
             raise NonFiniteError("H and J at the initial guess")

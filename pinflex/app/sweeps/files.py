@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ...errors import InputError, PinflexError
 from ...io.atomic import is_partial, write_json, write_text
+from ...model.checks import is_number
 from ...results.solution import file_digest, json_value, load_solution, npz_path
 from .grid import _key
 from .records import OBJECTIVES, STATUSES, _failure, _record, point_metrics
@@ -101,10 +102,9 @@ def _recover(out: Path, index: int, weights: dict, description: dict) -> dict | 
     there is none, it is damaged, or it is of another problem (then the point is solved
     again)."""
     path = _point_path(out, index)
-    if not _intact(path):
+    if (meta := _saved_meta(path)) is None:
         return None
     try:
-        meta = json.loads(path.with_suffix(".json").read_text())
         if (_key(meta["problem"]["weights"]) != _key(weights)
                 or _canonical(meta["problem"]) != _canonical(description)):
             return None
@@ -126,33 +126,36 @@ def _vouched(out: Path, record: dict) -> bool:
     if not record["solution"]:
         return True
     path = out / record["solution"]
-    if path.resolve().parent != (out / POINTS).resolve() or not _intact(path):
+    if path.resolve().parent != (out / POINTS).resolve() or (meta := _saved_meta(path)) is None:
         return False
     try:
-        meta = json.loads(npz_path(path).with_suffix(".json").read_text())
         return _key(meta["problem"]["weights"]) == _key(record["weights"])
     except DAMAGED:
         return False
 
 
 def _intact(path: Path) -> bool:
-    """Whether the solution saved at ``path`` (no suffix) is a whole pair: both files there,
-    the JSON readable and, if it holds the npz's digest (:meth:`Solution.save`), the npz's
-    bytes that digest (else the npz's zip members pass their checksums). A kill between the
-    two renames, a truncated or garbled file: False."""
+    """Whether the solution saved at ``path`` (no suffix) is a whole pair (:func:`_saved_meta`)."""
+    return _saved_meta(path) is not None
+
+
+def _saved_meta(path: Path) -> dict | None:
+    """The JSON of the solution saved at ``path`` (no suffix) if the pair is whole: both files
+    there, the JSON a readable mapping and, if it holds the npz's digest (:meth:`Solution.save`),
+    the npz's bytes that digest (else the npz's zip members pass their checksums); None for a
+    kill between the two renames, a truncated or garbled file."""
     npz = npz_path(path)
-    meta_path = npz.with_suffix(".json")
     try:
-        meta = json.loads(meta_path.read_text())
+        meta = json.loads(npz.with_suffix(".json").read_text())
         if not isinstance(meta, dict):
-            return False
+            return None
         digest = meta.get("arrays_sha256")
         if digest is not None:
-            return file_digest(npz) == digest
+            return meta if file_digest(npz) == digest else None
         with zipfile.ZipFile(npz) as archive:
-            return archive.testzip() is None
+            return meta if archive.testzip() is None else None
     except DAMAGED:
-        return False
+        return None
 
 
 def _read_records(path: Path) -> dict[tuple, dict]:
@@ -186,16 +189,13 @@ def _well_formed(record: object) -> bool:
     (all the objectives, for a converged point)."""
     if not (isinstance(record, dict)
             and all(isinstance(record.get(name), kind) for name, kind in _RECORD_FIELDS.items())
-            and record["status"] in STATUSES and all(map(_is_number, record["weights"].values()))):
+            and record["status"] in STATUSES and all(map(is_number, record["weights"].values()))):
         return False
     metrics = record["metrics"]
     if record["status"] == "converged" and not _MEASURED <= metrics.keys():
         return False
-    return all(_is_number(metrics[name]) for name in OBJECTIVES.keys() & metrics.keys())
+    return all(is_number(metrics[name]) for name in OBJECTIVES.keys() & metrics.keys())
 
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def _read_manifest(path: Path) -> dict | None:

@@ -7,11 +7,11 @@ import dataclasses
 import itertools
 import math
 from collections.abc import Mapping, Sequence
-from numbers import Real
 
 import numpy as np
 
 from ...errors import InputError
+from ...model.checks import is_number
 from ...ocp.problem import Problem
 
 
@@ -55,7 +55,7 @@ def _grid_points(weights: Mapping[str, Sequence[float]], names: list[str], base:
         if isinstance(values, np.ndarray):
             values = values.ravel().tolist()
         flat = values if isinstance(values, Sequence) and not isinstance(values, str) else [values]
-        if not all(isinstance(v, Real) and not isinstance(v, bool | np.bool_) for v in flat):
+        if not all(map(is_number, flat)):
             raise InputError(f"the values of {name} must be a list of numbers, got {values!r}")
         values = [float(v) for v in flat]
         if not values:

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from .. import deadline
-from ..failures import STAGE_FAILURES
+from ..failures import STAGE_FAILURES, judged_arithmetic
 from .hermite_simpson import HermiteSimpson
 
 __all__ = ["run_ipopt"]
@@ -24,9 +24,7 @@ def run_ipopt(nlp: HermiteSimpson, z0: np.ndarray, tol: float, max_iterations: i
     gives IPOPT NaN, which it answers by a shorter step, or at the start by
     "Invalid_Number_Detected"; the first such failure is in ``stats["evaluation_failure"]``.
     """
-    # overflow on the way to a failed run is judged by IPOPT (and the failed evaluations
-    # below), not warned of
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+    with judged_arithmetic():               # by IPOPT, and the failed evaluations below
         return _run(nlp, z0, tol, max_iterations, verbose)
 
 

@@ -39,7 +39,7 @@ from scipy.interpolate import make_interp_spline
 
 from ...errors import InputError
 from .. import deadline
-from ..failures import STAGE_FAILURES, IterateDiverged
+from ..failures import STAGE_FAILURES, IterateDiverged, judged_arithmetic
 from ..pool import worker_pool
 
 __all__ = ["BVPResult", "CanonicalProblem", "CanonicalSystem", "OptimalControlProblem",
@@ -391,8 +391,7 @@ def solve_canonical(problem: CanonicalProblem, t: np.ndarray, y: np.ndarray,
     p = None if not problem.n_parameters else np.asarray(parameters, dtype=float)
     start = time.perf_counter()
     try:
-        # overflow on the way to a diverging iterate is judged by _guard, not warned of
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        with judged_arithmetic():           # a diverging iterate is judged by _guard
             sol = solve_bvp(system.fun, system.bc, t, np.asarray(y) / s, p=p,
                             fun_jac=system.fun_jac, bc_jac=system.bc_jac, tol=tol,
                             max_nodes=max_nodes, bc_tol=tol if bc_tol is None else bc_tol)
