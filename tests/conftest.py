@@ -10,7 +10,8 @@ import pytest
 
 import pinflex
 
-BUNDLED = ("paper_arm", "two_link_vertical", "four_link")
+BUNDLED = ("paper_arm", "two_link_vertical", "four_link", "deluca_two_link",
+           "three_link_two_flexible")
 
 
 @pytest.fixture(scope="session")
@@ -41,6 +42,22 @@ def any_arm(request: pytest.FixtureRequest) -> pinflex.FlexibleArm:
 def paper_solutions() -> dict[int, pinflex.Solution]:
     """The paper's cases 1-4 solved from the default guess (slow: for the slow tests only)."""
     return {k: pinflex.solve(pinflex.paper_case(k)) for k in (1, 2, 3, 4)}
+
+
+def urdf_rigid_model(arm: pinflex.FlexibleArm) -> tuple:
+    """Pinocchio's own model of the arm's URDF file (no pinflex in between), and a function
+    giving its configuration for joint angles theta (a continuous joint is (cos, sin) there)."""
+    import pinocchio as pin
+
+    model = pin.buildModelFromUrdf(arm.source)
+    model.gravity = pin.Motion(arm.gravity, np.zeros(3))
+
+    def configuration(theta: np.ndarray) -> np.ndarray:
+        parts = [[np.cos(t), np.sin(t)] if model.joints[j + 1].nq == 2 else [t]
+                 for j, t in enumerate(theta)]
+        return np.concatenate(parts)
+
+    return model, configuration
 
 
 @pytest.fixture

@@ -5,13 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import central_difference, random_state
+from conftest import central_difference, random_state, urdf_rigid_model
 
 import pinflex
 
 
 def _crba(arm: pinflex.FlexibleArm, theta: np.ndarray) -> np.ndarray:
-    rigid = pin.crba(arm.model, arm.model.createData(), theta)
+    """CRBA of the URDF's own Pinocchio model (all modes removed: the rigid limit)."""
+    model, configuration = urdf_rigid_model(arm)
+    rigid = pin.crba(model, model.createData(), configuration(theta))
     return np.triu(rigid) + np.triu(rigid, 1).T
 
 
@@ -85,7 +87,8 @@ def test_bias_vector_satisfies_lagranges_equations(any_arm, rng):
     kinetic_q = central_difference(lambda z: np.array([arm.energy(z, dq)[0]]), q, 1e-6)[0]
     potential_q = central_difference(lambda z: np.array([arm.energy(z, dq)[1]]), q, 1e-7)[0]
     damping = np.zeros(n)
-    damping[arm.n_joints:] = arm.beam.damping @ dq[arm.n_joints:]
+    for link in arm.flexible_links:
+        damping[arm.n_joints:][link.modes] = link.beam.damping @ dq[arm.n_joints:][link.modes]
     lagrange = momentum_rate - kinetic_q + potential_q + damping
     h = arm.nonlinear_effects(q, dq)
     np.testing.assert_allclose(lagrange, h, atol=2e-6 * np.abs(h).max())
@@ -128,9 +131,13 @@ def test_acceleration_control_derivatives_match_finite_differences(any_arm, rng,
         np.testing.assert_allclose(d.ddphi, values[0], rtol=1e-13, atol=1e-13)
         np.testing.assert_allclose(d.tau, values[1], rtol=1e-13, atol=1e-13)
         # R1 and R2 reach 1e4 (the stiffness terms), so steps are chosen against round-off:
-        # central differences of 1e-5 in x, and of 1e-2 in u, where both are affine.
-        numeric_x = central_difference(lambda z, u=u: np.concatenate(arm.acceleration_control(z, u)),
-                                       x, 1e-5)
+        # central differences of 1e-5 in x, Richardson-extrapolated (their h^2 error shows on
+        # the arms with several flexible links), and of 1e-2 in u, where both are affine.
+        def difference(step, u=u):
+            return central_difference(lambda z: np.concatenate(arm.acceleration_control(z, u)),
+                                      x, step)
+
+        numeric_x = (4.0 * difference(0.5e-5) - difference(1e-5)) / 3.0
         numeric_u = central_difference(lambda w, x=x: np.concatenate(arm.acceleration_control(x, w)),
                                        u, 1e-2)
         analytic_x = np.vstack([d.ddphi_dx, d.tau_dx])
@@ -180,13 +187,14 @@ def test_vertical_arm_hangs_under_gravity(rng):
     beam = arm.beam
     g = 9.81
     # Modal statics under the distributed weight: K phi = -g a.
-    phi = -np.linalg.solve(beam.stiffness, g * beam.a)
+    phi = -np.linalg.solve(beam.stiffness, g * beam.a)    # a: line mass and payload
     q = np.concatenate([np.zeros(2), phi])
     h = arm.nonlinear_effects(q, np.zeros(arm.nq))
     np.testing.assert_allclose(h[2:], 0.0, atol=1e-12)
     # The joint-2 torque holds the beam's, payload's and hub's weight about joint 2, the tip
     # moment arm shortened by nothing (deflection is along y, gravity along -y).
-    rigid = pin.computeGeneralizedGravity(arm.model, arm.model.createData(), np.zeros(2))
+    model, configuration = urdf_rigid_model(arm)
+    rigid = pin.computeGeneralizedGravity(model, model.createData(), configuration(np.zeros(2)))
     np.testing.assert_allclose(h[:2], rigid, rtol=1e-12)
     # Exact beam sag under its weight plus the payload is q L^4/8EI + P L^3/3EI; two or three
     # modes capture it to a fraction of a percent.
@@ -200,9 +208,11 @@ def test_tip_kinematics(any_arm, rng):
     theta = rng.uniform(-1.0, 1.0, nj)
     np.testing.assert_allclose(any_arm.tip_jacobian(theta),
                                central_difference(any_arm.rigid_tip, theta, 1e-7), atol=1e-8)
-    q = np.concatenate([theta, rng.normal(0.0, 0.01, any_arm.n_modes)])
+    q = np.concatenate([theta, np.zeros(any_arm.n_modes)])
+    last = any_arm.flexible_links[-1].modes
+    q[any_arm.n_joints:][last] = rng.normal(0.0, 0.01, last.stop - last.start)
     offset = any_arm.elastic_tip(q) - any_arm.rigid_tip(theta)
-    # the deflection is along frame N's y axis, at right angles to the last link
+    # the last link's deflection is along its y axis, at right angles to it
     angle = theta.sum()
     np.testing.assert_allclose(offset, any_arm.tip_deflection(q) * np.array(
         [-np.sin(angle), np.cos(angle)]), atol=1e-15)

@@ -133,17 +133,19 @@ def _moving_state(rng, n_modes):
 
 
 @pytest.mark.parametrize("n_modes", [1, 2, 4])
-def test_modal_acceleration_zeroes_the_residual_and_its_derivatives(rng, n_modes):
+def test_modal_residual_derivatives(rng, n_modes):
     beam = paper_beam(n_modes=n_modes, damping_ratio=0.02)
-    motion, phi, dphi, _ = _moving_state(rng, n_modes)
-    ddphi, d_motion, d_phi, d_dphi = beam.modal_acceleration_derivatives(motion, phi, dphi)
-    np.testing.assert_allclose(beam.modal_residual(motion, phi, dphi, ddphi), 0.0, atol=1e-10)
+    motion, phi, dphi, ddphi = _moving_state(rng, n_modes)
+    d_motion, d_phi, d_dphi, d_ddphi = beam.modal_residual_derivatives(motion, phi)
     for analytic, f, z in (
-        (d_motion, lambda m: beam.modal_acceleration(m, phi, dphi), motion),
-        (d_phi, lambda p: beam.modal_acceleration(motion, p, dphi), phi),
-        (d_dphi, lambda v: beam.modal_acceleration(motion, phi, v), dphi),
+        (d_motion, lambda m: beam.modal_residual(m, phi, dphi, ddphi), motion),
+        (d_phi, lambda p: beam.modal_residual(motion, p, dphi, ddphi), phi),
+        (d_dphi, lambda v: beam.modal_residual(motion, phi, v, ddphi), dphi),
+        (d_ddphi, lambda a: beam.modal_residual(motion, phi, dphi, a), ddphi),
     ):
-        numeric = central_difference(f, z, 1e-7)
+        # the residual is at most quadratic in each argument, so that a central difference
+        # is exact at any step: a large one keeps the stiff modes' round-off small
+        numeric = central_difference(f, z, 1e-2)
         np.testing.assert_allclose(analytic, numeric, atol=1e-6 * max(1.0, np.abs(numeric).max()))
 
 
@@ -171,7 +173,7 @@ def test_frame_inertia_is_the_hessian_of_the_deformation_energy(rng):
     np.testing.assert_allclose(central_difference(gradient, velocity, 1e-5), inertia, atol=1e-7)
     gradient_dphi = central_difference(
         lambda v: np.array([beam.deformation_kinetic_energy(velocity, phi, v)]), dphi, 1e-6)[0]
-    np.testing.assert_allclose(gradient_dphi, beam.modal_mass @ dphi + coupling.T @ velocity,
+    np.testing.assert_allclose(gradient_dphi, beam.line_modal_mass @ dphi + coupling.T @ velocity,
                                atol=1e-8)
 
 
@@ -179,24 +181,25 @@ def test_batched_terms_equal_the_single_state_ones(rng):
     beam = paper_beam(n_modes=3, damping_ratio=0.05)
     states = [_moving_state(rng, 3) for _ in range(7)]
     motion, phi, dphi, ddphi = (np.array(s) for s in zip(*states))
-    batch = (beam.modal_acceleration(motion, phi, dphi), beam.frame_wrench(motion, phi, dphi, ddphi),
+    batch = (beam.frame_wrench(motion, phi, dphi, ddphi),
              beam.modal_residual(motion, phi, dphi, ddphi))
     for k in range(7):
-        single = (beam.modal_acceleration(motion[k], phi[k], dphi[k]),
-                  beam.frame_wrench(motion[k], phi[k], dphi[k], ddphi[k]),
+        single = (beam.frame_wrench(motion[k], phi[k], dphi[k], ddphi[k]),
                   beam.modal_residual(motion[k], phi[k], dphi[k], ddphi[k]))
         for b, s in zip(batch, single):
             np.testing.assert_allclose(b[k], s, rtol=1e-14, atol=1e-14)
 
 
 def test_spinning_clamp_gives_the_centrifugal_softening():
-    """A beam spinning at omega about its clamp: ddphi = -(K/M - omega^2) phi for a frame with
-    no linear motion, the classic centrifugal softening of the assumed-mode model without
-    geometric stiffening."""
-    beam = paper_beam(n_modes=2)
+    """A bare beam spinning at omega about its clamp: ddphi = -(K/M - omega^2) phi zeroes its
+    modal rows for a frame with no linear motion, the classic centrifugal softening of the
+    assumed-mode model without geometric stiffening."""
+    reference = paper_beam(n_modes=2)
+    beam = EulerBernoulliBeam(reference.length, reference.flexural_rigidity,
+                              reference.mass_per_length, n_modes=2)
     motion = np.zeros(6)
     motion[OMEGA] = 2.0
     phi = np.array([1e-3, 1e-4])
-    expected = -(np.diag(beam.stiffness) / np.diag(beam.modal_mass) - 4.0) * phi
-    np.testing.assert_allclose(beam.modal_acceleration(motion, phi, np.zeros(2)), expected,
-                               rtol=1e-9)
+    ddphi = -(np.diag(beam.stiffness) / np.diag(beam.modal_mass) - 4.0) * phi
+    np.testing.assert_allclose(beam.modal_residual(motion, phi, np.zeros(2), ddphi), 0.0,
+                               atol=1e-12 * np.abs(beam.stiffness @ phi).max())

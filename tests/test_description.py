@@ -16,7 +16,7 @@ from lxml import etree
 import pinflex
 from pinflex import ArmParameters, FlexibleArm, ModelError, bundled_model, write_urdf
 from pinflex.app.cli import main
-from pinflex.model.description import build_urdf, read_flexible_link
+from pinflex.model.description import build_urdf, read_pinflex
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ROOT / "models"
@@ -84,7 +84,8 @@ def written(table_path: Path, tmp_path: Path) -> Path:
 
 
 def test_all_bundled_tables_are_found() -> None:
-    assert TABLE_IDS == ["four_link", "paper_arm", "two_link_vertical"]
+    assert TABLE_IDS == ["deluca_two_link", "four_link", "paper_arm", "three_link_two_flexible",
+                         "two_link_vertical"]
 
 
 def test_bundled_table_parses(table_path: Path) -> None:
@@ -115,7 +116,7 @@ def test_paper_arm_table_values() -> None:
     (("link", 0), "hub_radius"),
     ("flexible", "poisson_ratio"),
     ("hub", "radius"),
-    ("payload", "inertia"),
+    ("payload", "offset"),
     ("limits", "torque"),
 ])
 def test_unknown_key_is_refused(section: object, key: str) -> None:
@@ -187,7 +188,8 @@ def test_bad_value_is_refused(section: object, key: str, value: object, message:
 def test_missing_keys_are_named() -> None:
     table = raw_table()
     del table["flexible"]["youngs_modulus"]
-    with pytest.raises(ModelError, match=r"\[flexible\]: missing key 'youngs_modulus'"):
+    with pytest.raises(ModelError, match=r"flexible link 3 has neither youngs_modulus nor "
+                                         r"flexural_rigidity"):
         ArmParameters.from_dict(table)
     del table["flexible"]
     with pytest.raises(ModelError, match=r"no \[flexible\] table"):
@@ -241,12 +243,16 @@ def test_written_joints_match_the_table(table_path: Path, written: Path) -> None
         parent = f"link{i - 1}" if i > 1 else "base_link"
         revolute, hub = joints[f"joint{i}"], joints[f"hub{i}_mount"]
         expected_names |= {revolute.name, hub.name}
-        assert (revolute.type, revolute.parent, revolute.child) == ("revolute", parent,
+        kind = "revolute" if "limits" in table else "continuous"
+        assert (revolute.type, revolute.parent, revolute.child) == (kind, parent,
                                                                     f"link{i}")
         np.testing.assert_array_equal(revolute.axis, [0.0, 0.0, 1.0])
         np.testing.assert_allclose(revolute.origin, translation(offset), atol=1e-15)
-        assert revolute.limit.effort == table["limits"]["effort"]
-        assert revolute.limit.velocity == table["limits"]["velocity"]
+        if "limits" in table:
+            assert revolute.limit.effort == table["limits"]["effort"]
+            assert revolute.limit.velocity == table["limits"]["velocity"]
+        else:
+            assert revolute.limit is None
         assert (hub.type, hub.parent, hub.child) == ("fixed", f"link{i}", f"hub{i}")
         np.testing.assert_allclose(hub.origin, np.eye(4), atol=1e-15)
     payload = joints["payload_mount"]
@@ -273,7 +279,8 @@ def test_written_links_match_the_table(table_path: Path, written: Path) -> None:
         np.testing.assert_allclose(hub.origin, np.eye(4), atol=1e-15)
     payload = links["payload"].inertial
     assert payload.mass == table["payload"]["mass"]
-    np.testing.assert_array_equal(payload.inertia, np.zeros((3, 3)))
+    rotary = table["payload"].get("inertia", 0.0)       # a disc about the tip's z axis
+    np.testing.assert_array_equal(payload.inertia, np.diag([0.5, 0.5, 1.0]) * rotary)
     np.testing.assert_allclose(payload.origin, np.eye(4), atol=1e-15)
 
 
@@ -289,7 +296,8 @@ def test_pinflex_element_survives(table_path: Path, written: Path) -> None:
     table = raw_table(table_path)
     beam, flexible = table["link"][-1], table["flexible"]
     root = etree.parse(str(written)).getroot()
-    description = read_flexible_link(root, source=str(written))
+    element = read_pinflex(root, source=str(written))
+    description = element.links[-1]
     assert description.link == f"link{len(table['link'])}"
     assert description.length == beam["length"]
     assert description.flexural_rigidity == pytest.approx(
@@ -300,7 +308,7 @@ def test_pinflex_element_survives(table_path: Path, written: Path) -> None:
     assert description.damping_ratio == flexible["damping_ratio"]
     assert description.payload_link == "payload"
     assert description.payload_mass == table["payload"]["mass"]
-    assert description.gravity == tuple(table["gravity"])
+    assert element.gravity == tuple(table["gravity"])
 
 
 def test_build_urdf_has_no_pinflex_element() -> None:
@@ -310,7 +318,7 @@ def test_build_urdf_has_no_pinflex_element() -> None:
     root = urdf.write_xml().getroot()
     assert root.tag == "robot" and root.find("pinflex") is None
     with pytest.raises(ModelError, match="has no <pinflex> element"):
-        read_flexible_link(root)
+        read_pinflex(root)
 
 
 def test_bundled_urdfs_are_up_to_date() -> None:

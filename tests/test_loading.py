@@ -160,7 +160,7 @@ def test_flexible_link_that_does_not_exist_lists_the_links(tmp_path: Path) -> No
 
 def test_flexible_link_attribute_missing(tmp_path: Path) -> None:
     path = edited(tmp_path, lambda root: flexible(root).attrib.pop("length"))
-    expect_model_error(path, "<flexible_link> lacks the attribute 'length'")
+    expect_model_error(path, "<flexible_link link='link3'> lacks the attribute 'length'")
 
 
 def test_negative_youngs_modulus(tmp_path: Path) -> None:
@@ -170,14 +170,14 @@ def test_negative_youngs_modulus(tmp_path: Path) -> None:
 
 def test_zero_modes(tmp_path: Path) -> None:
     path = edited(tmp_path, lambda root: flexible(root).set("modes", "0"))
-    with pytest.raises(ModelError, match=r"<flexible_link>: modes must be an integer >= 1, got 0"):
+    with pytest.raises(ModelError, match=r"<flexible_link link='link3'>: modes must be an integer >= 1, got 0"):
         FlexibleArm.from_urdf(path)
 
 
 @pytest.mark.parametrize(("key", "value"), [("modes", "0"), ("damping_ratio", "-0.1")])
 def test_beam_checked_attributes_name_the_file(tmp_path: Path, key: str, value: str) -> None:
     path = edited(tmp_path, lambda root: flexible(root).set(key, value))
-    expect_model_error(path, rf"<flexible_link>.*{key}")
+    expect_model_error(path, rf"<flexible_link link='link3'>.*{key}")
 
 
 @pytest.mark.parametrize(("element", "key", "value", "problem"), [
@@ -259,10 +259,22 @@ def test_positions_in_messages_are_plain_numbers(tmp_path: Path, element: str,
     assert "np.float64" not in message
 
 
-def test_payload_with_rotary_inertia(tmp_path: Path) -> None:
-    path = edited(tmp_path, lambda root: link(root, "payload").find("inertial/inertia")
-                  .set("izz", "1e-4"))
-    expect_model_error(path, r"payload link 'payload' must be a point mass at its link origin")
+def test_payload_with_rotary_inertia_loads_the_modes(tmp_path: Path) -> None:
+    def edit(root: etree._Element) -> None:
+        inertia = link(root, "payload").find("inertial/inertia")
+        for key, value in (("ixx", "5e-5"), ("iyy", "5e-5"), ("izz", "1e-4")):
+            inertia.set(key, value)
+
+    arm = FlexibleArm.from_urdf(edited(tmp_path, edit))
+    assert arm.beam.tip_inertia == pytest.approx(1e-4, rel=1e-12)
+    assert arm.natural_frequencies()[0] < FlexibleArm.from_urdf(PAPER).natural_frequencies()[0]
+
+
+def test_payload_off_its_link_origin(tmp_path: Path) -> None:
+    path = edited(tmp_path, lambda root: link(root, "payload").find("inertial/origin")
+                  .set("xyz", "0.01 0 0"))
+    expect_model_error(path, r"payload link 'payload' must have its centre of mass at its link "
+                             r"origin")
 
 
 def test_payload_link_that_does_not_exist(tmp_path: Path) -> None:
@@ -358,8 +370,8 @@ def test_flexible_link_not_last_of_the_chain(tmp_path: Path) -> None:
         element.remove(element.find("payload"))
 
     expect_model_error(edited(tmp_path, edit),
-                       r"flexible link 'link2' is carried by joint 'joint2', but it must be the "
-                       r"last link of the chain \(after joint 'joint3'\)")
+                       r"the last link of the chain \(after joint 'joint3'\) must be flexible; "
+                       r"flexible: link2")
 
 
 @pytest.mark.parametrize("edit", [

@@ -90,9 +90,10 @@ PAPER_CASES = CASES
 
 
 def _describe(arm: FlexibleArm) -> str:
-    model, beam = arm.model, arm.beam
+    model = arm.model
+    flexible = ", ".join(f"'{link.name}'" for link in arm.flexible_links)
     lines = [f"arm '{model.name}' from {arm.source}",
-             f"  {arm.n_joints} revolute joints, flexible link '{arm.flexible_link}', "
+             f"  {arm.n_joints} revolute joints, flexible link(s) {flexible}, "
              f"{arm.n_modes} modes: q = [theta_1..{arm.n_joints}, phi_1..{arm.n_modes}]",
              f"  gravity (base frame): {np.array2string(arm.gravity, precision=4)} m/s^2",
              "",
@@ -102,31 +103,38 @@ def _describe(arm: FlexibleArm) -> str:
     for frame in model.frames:
         if frame.type == pin.FrameType.BODY:
             links.setdefault(frame.parentJoint, frame.name)
-    for j in range(1, model.njoints):
+    for i, j in enumerate(arm.pin_joints):
         inertia = model.inertias[j]
         lines.append(
             f"  {model.names[j]:10s} {links[j]:>10s} {inertia.mass:9.5f} {inertia.lever[0]:9.5f} "
-            f"{inertia.inertia[2, 2]:10.6f} {arm.effort_limit[j - 1]:10.4g} "
-            f"{arm.velocity_limit[j - 1]:12.4g}")
-    lines += ["  (rigid bodies as Pinocchio merged them: bar and hub, on the last one the payload "
-              "at the undeformed tip; kg, m, kg m^2, N m, rad/s)", "",
-              "  flexible link (clamped-free Euler-Bernoulli beam, tip mass):",
-              f"    L = {beam.length:g} m, EI = {beam.flexural_rigidity:.6g} N m^2, "
-              f"rho*A = {beam.mass_per_length:.6g} kg/m, beam mass = {beam.mass:.6g} kg",
-              f"    payload m_p = {beam.tip_mass:g} kg (mu = {beam.mass_ratio:.4f}), "
-              f"damping ratio = {beam.damping_ratio:g}",
-              "",
-              f"  {'mode':>6s} {'beta L':>10s} {'omega rad/s':>12s} {'f Hz':>9s} {'a_j kg':>9s} "
-              f"{'b_j kg m':>9s} {'Mphi_jj kg':>11s}"]
-    for j in range(arm.n_modes):
-        omega = beam.natural_frequencies[j]
-        lines.append(f"  {j + 1:6d} {beam.eigenvalues[j]:10.6f} {omega:12.4f} "
-                     f"{omega / (2 * np.pi):9.4f} {beam.a[j]:9.5f} {beam.b[j]:9.5f} "
-                     f"{beam.modal_mass[j, j]:11.5f}")
+            f"{inertia.inertia[2, 2]:10.6f} {arm.effort_limit[i]:10.4g} "
+            f"{arm.velocity_limit[i]:12.4g}")
+    lines.append("  (rigid bodies as Pinocchio merged them: bar and hub; what a flexible link "
+                 "carries rides its deformed tip; kg, m, kg m^2, N m, rad/s)")
+    for link in arm.flexible_links:
+        lines += _describe_beam(link.name, link.beam)
     theta0 = np.zeros(arm.n_joints)
     lines += ["", f"  stretched tip sigma(0) = {np.array2string(arm.rigid_tip(theta0), precision=4)}"
               f" m, total rigid mass {sum(i.mass for i in model.inertias[1:]):.5f} kg"]
     return "\n".join(lines)
+
+
+def _describe_beam(name: str, beam) -> list[str]:
+    """The lines of one flexible link: its beam and its clamped-loaded modes."""
+    lines = ["", f"  flexible link '{name}' (Euler-Bernoulli beam, clamped, loaded at the tip):",
+             f"    L = {beam.length:g} m, EI = {beam.flexural_rigidity:.6g} N m^2, "
+             f"rho*A = {beam.mass_per_length:.6g} kg/m, beam mass = {beam.mass:.6g} kg",
+             f"    tip load m = {beam.tip_mass:g} kg (mu = {beam.mass_ratio:.4f}), "
+             f"J = {beam.tip_inertia:g} kg m^2, damping ratio = {beam.damping_ratio:g}",
+             "",
+             f"  {'mode':>6s} {'beta L':>10s} {'omega rad/s':>12s} {'f Hz':>9s} {'a_j kg':>9s} "
+             f"{'b_j kg m':>9s} {'Mphi_jj kg':>11s}"]
+    for j in range(beam.n_modes):
+        omega = beam.natural_frequencies[j]
+        lines.append(f"  {j + 1:6d} {beam.eigenvalues[j]:10.6f} {omega:12.4f} "
+                     f"{omega / (2 * np.pi):9.4f} {beam.a[j]:9.5f} {beam.b[j]:9.5f} "
+                     f"{beam.modal_mass[j, j]:11.5f}")
+    return lines
 
 
 def _cmd_model(args: argparse.Namespace) -> int:

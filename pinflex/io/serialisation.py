@@ -54,8 +54,18 @@ def problem_from_dict(description: dict) -> Problem:
 
 def _arm_to_dict(arm: FlexibleArm) -> dict:
     return {"urdf": str(Path(arm.source).resolve()), "urdf_sha256": arm.source_sha256,
-            "n_modes": arm.n_modes, "damping_ratio": arm.beam.damping_ratio,
+            **_per_link_settings(arm),
             "gravity": arm.gravity.tolist()}
+
+
+def _per_link_settings(arm: FlexibleArm) -> dict:
+    """n_modes and damping_ratio as numbers for one flexible link, as lists (chain order) for
+    several, as :meth:`FlexibleArm.from_urdf` takes them."""
+    modes = [link.beam.n_modes for link in arm.flexible_links]
+    damping = [link.beam.damping_ratio for link in arm.flexible_links]
+    if len(modes) == 1:
+        return {"n_modes": modes[0], "damping_ratio": damping[0]}
+    return {"n_modes": modes, "damping_ratio": damping}
 
 
 def _arm_from_dict(arm_info: dict) -> FlexibleArm:

@@ -1,22 +1,24 @@
-r"""A planar serial arm with a flexible last link: Pinocchio for the rigid chain, the beam for the rest.
+r"""A planar serial arm whose links may be flexible: Pinocchio for the chain, the beams for the rest.
 
-Generalised coordinates q = [theta_1..theta_N, phi_1..phi_M] (relative joint angles, then modal
-coordinates), state x = [theta, phi, dtheta, dphi] (docs/model.md, section 1.1). The equations of motion
+Generalised coordinates q = [theta_1..theta_N, phi] (relative joint angles, then the modal
+coordinates of the flexible links in chain order, each link's M_f modes together), state
+x = [theta, phi, dtheta, dphi] (docs/model.md, section 1.1). The equations of motion
 
 .. math::  B(q)\,\ddot q + h(q, \dot q) = [\tau; 0]
 
-are assembled from two parts:
+come from one inverse dynamics, ID(q, dq, ddq) = B ddq + h, assembled from two parts:
 
-- the rigid arm of the URDF (links, hubs, payload at the undeformed tip) through Pinocchio:
-  CRBA, RNEA, frame velocities and accelerations, and their analytic derivatives;
-- the deformation of link N (:mod:`pinflex.model.beam`), which needs only frame N's velocity and
-  acceleration. It enters the joint rows as an external wrench on joint N, handed to Pinocchio's
-  RNEA, and supplies the modal rows itself.
+- the rigid bodies through Pinocchio, on the URDF's chain extended by each flexible link's tip
+  joints (:mod:`pinflex.model.chain`): q_p = S q, so the bodies' share of ID is
+  S^T RNEA(S q, S dq, S ddq), and of B it is S^T CRBA(S q) S;
+- the line mass of each flexible link f (:mod:`pinflex.model.beam`), which needs only its
+  frame's velocity and acceleration: a wrench W_f handed to the RNEA as an external force on
+  the link's joint, and the modal rows of its own coordinates.
 
-Under joint-acceleration control u = ddtheta (the paper's Eq. 17-19) the modal accelerations and
-the joint torques are explicit: ddphi = R1(x, u), tau = R2(x, u). :meth:`FlexibleArm.acceleration_control`
-evaluates them, :meth:`FlexibleArm.acceleration_control_derivatives` adds their analytic
-Jacobians, and :meth:`FlexibleArm.acceleration_control_batch` runs over many states at once.
+Under joint-acceleration control u = ddtheta (the paper's Eq. 17-19), ID's modal rows fix the
+modal accelerations, ddphi = R1(x, u) = -B_pp^-1 (B_pt u + h_p), and its joint rows the torques,
+tau = R2(x, u) = B_tt u + B_tp ddphi + h_t. Their derivatives follow from those of ID: with
+P = d ID / d x at ddq = [u; R1], dR1/dx = -B_pp^-1 P_p and dR2/dx = P_t + B_tp dR1/dx.
 
 Like Pinocchio's Model/Data, a :class:`FlexibleArm` holds constants only; per-evaluation buffers
 live in an :class:`ArmData` (``arm.create_data()``). Every method takes an optional ``data``; without
@@ -25,28 +27,22 @@ one it uses the arm's own, so the arm is not thread-safe unless each thread brin
 
 from __future__ import annotations
 
-import hashlib
-import os
-import tempfile
-from contextlib import contextmanager
 from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from lxml import etree
 
 from ..errors import InputError, ModelError, NonFiniteError
-from .beam import AX, AY, MAX_MODES, EulerBernoulliBeam, modes_beyond_precision
-from .checks import count, non_negative, real_array
-from .description import FlexibleLinkDescription, parse_urdf_file, read_flexible_link
-from .urdf_checks import check_rigid_part
+from .beam import AX, AY, EulerBernoulliBeam
+from .checks import real_array
 
 __all__ = [
     "MODELS_DIR",
     "AccelerationControlDerivatives",
     "ArmData",
     "FlexibleArm",
+    "FlexibleLink",
     "bundled_model",
     "load_paper_arm",
 ]
@@ -55,8 +51,6 @@ __all__ = [
 # the same rows of a velocity and an acceleration stacked into 12.
 _PLANAR = [0, 1, 5]
 _PLANAR_MOTION = np.array([0, 1, 5, 6, 7, 11])
-_REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
-_PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
 
 
 def _models_dir() -> Path:
@@ -69,6 +63,24 @@ def _models_dir() -> Path:
 
 
 MODELS_DIR = _models_dir()
+
+
+@dataclass(frozen=True)
+class FlexibleLink:
+    """One flexible link of an arm: its beam and where it sits.
+
+    name: the URDF link; joint: the index in theta of the joint that turns it; modes: the slice
+    of phi holding its modal coordinates; frame, pin_joint: its frame and joint in the extended
+    Pinocchio model; deflection_joint: the Pinocchio joint of its tip deflection.
+    """
+
+    name: str
+    beam: EulerBernoulliBeam
+    joint: int
+    modes: slice
+    frame: int
+    pin_joint: int
+    deflection_joint: int
 
 
 class ArmData:
@@ -86,8 +98,8 @@ class ArmData:
 @dataclass
 class _FrameMotion:
     """A frame's raw motion at m states (:meth:`FlexibleArm._local_frame_motion`): spatial
-    velocity and acceleration (m, 6) in LOCAL axes; the derivatives d v / d theta, d a / d
-    theta, d a / d dtheta and the Jacobian (m, 6, N); the placement (m, 3), (m, 3, 3)."""
+    velocity and acceleration (m, 6) in LOCAL axes; the derivatives d v / d q_p, d a / d q_p,
+    d a / d v_p and the Jacobian (m, 6, nv_p); the placement (m, 3), (m, 3, 3)."""
 
     velocity: np.ndarray
     acceleration: np.ndarray
@@ -97,6 +109,18 @@ class _FrameMotion:
     a_dv: np.ndarray | None = None
     origin: np.ndarray | None = None
     rotation: np.ndarray | None = None
+
+
+@dataclass
+class _BeamFrame:
+    """A flexible link's frame motion [v_x, v_y, omega, a_x, a_y, domega] (LOCAL, gravity
+    folded into a_x, a_y) at m states, (m, 6); with derivatives also d motion / d q and
+    d motion / d dq (m, 6, n) and the planar Jacobian J (m, 3, n), all in the arm's q."""
+
+    motion: np.ndarray
+    d_q: np.ndarray | None = None
+    d_dq: np.ndarray | None = None
+    jacobian: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -117,52 +141,71 @@ class AccelerationControlDerivatives:
 
 
 class FlexibleArm:
-    """A planar chain of revolute joints about parallel axes whose last link is a flexible beam.
+    """A planar chain of revolute joints about parallel axes, any of whose links may be flexible.
 
     Build one with :meth:`from_urdf` or :func:`load_paper_arm`. Attributes:
 
-    model : pinocchio.Model      the rigid arm (payload at the undeformed tip)
-    beam : EulerBernoulliBeam    the flexible link's modes and shape integrals
-    n_joints (N), n_modes (M), nq = N + M, nx = 2 nq
+    model : pinocchio.Model      the URDF's chain with each flexible link's tip joints
+    flexible_links : tuple[FlexibleLink, ...]   in chain order
+    coordinate_map : (nv_p, n)   S, with q_p = S q the extended model's coordinates
+    deflection_matrix : (F, M)   the links' tip deflections delta = D phi (psi(L) = 1)
+    n_joints (N), n_modes (M, all links), nq = N + M, nx = 2 nq
     gravity : (3,) m/s^2         in the base frame
-    joint_names : list[str]
+    joint_names : list[str]      the N joints
     effort_limit, velocity_limit : (N,) from the URDF's <limit> (inf where absent)
     continuous : (N,) bool       the URDF's continuous joints (reported wrapped: wrap_angles)
     """
 
-    def __init__(self, model: pin.Model, beam: EulerBernoulliBeam, flexible_link: str,
-                 source: str = "<model>", source_sha256: str | None = None) -> None:
+    def __init__(self, model: pin.Model, flexible_links: tuple[FlexibleLink, ...],
+                 joint_ids: list[int], tip_frame: int, source: str = "<model>",
+                 source_sha256: str | None = None) -> None:
         self.model = model
-        self.beam = beam
+        self.flexible_links = tuple(flexible_links)
         self.source = source
         #: the SHA-256 of the URDF's bytes as loaded: a file description of the arm names the
         #: file, and this tells whether it is still the same arm
         self.source_sha256 = source_sha256
-        self.flexible_link = flexible_link
-        self.n_joints = model.nv
-        self.n_modes = beam.n_modes
+        self.n_joints = len(joint_ids)
+        self.n_modes = sum(link.beam.n_modes for link in self.flexible_links)
         self.nq = self.n_joints + self.n_modes
         self.nx = 2 * self.nq
-        self.joint_names = list(model.names)[1:]
+        self.joint_names = [model.names[j] for j in joint_ids]
+        #: the Pinocchio joints of theta_1..theta_N in the extended model
+        self.pin_joints = list(joint_ids)
         self.gravity = np.array(model.gravity.linear)
-        # Every axis is parallel to base z, so frame N only turns about z and a gravity along z
-        # has no in-plane component in any pose.
+        # Every axis is parallel to base z, so the links only turn about z and a gravity along
+        # z has no in-plane component in any pose.
         self._in_plane_gravity = bool(np.any(self.gravity[:2] != 0.0))
-        self._frame_coupling = beam.frame_coupling
-        self._inverse_modal_mass = np.linalg.inv(beam.modal_mass)
+        self._theta_v = np.array([model.joints[j].idx_v for j in joint_ids])
+        self.coordinate_map = self._coordinate_map()
+        self.coordinate_map.setflags(write=False)
+        self.deflection_matrix = np.zeros((len(self.flexible_links), self.n_modes))
+        for row, link in enumerate(self.flexible_links):
+            self.deflection_matrix[row, link.modes] = 1.0
+        self.deflection_matrix.setflags(write=False)
+        self.tip_frame = tip_frame
         self._lower = np.tril_indices(model.nv, -1)
-        self._zero_q = np.zeros(beam.n_modes + model.nv)
-        self.flexible_frame = model.getFrameId(flexible_link, pin.BODY)
-        self.flexible_joint = model.frames[self.flexible_frame].parentJoint
-        self.tip_frame = model.addFrame(pin.Frame(
-            "pinflex_tip", self.flexible_joint, self.flexible_frame,
-            pin.SE3(np.eye(3), np.array([beam.length, 0.0, 0.0])), pin.FrameType.OP_FRAME))
-        self.effort_limit = np.where(model.effortLimit > 0, model.effortLimit, np.inf)
-        self.velocity_limit = np.where(model.velocityLimit > 0, model.velocityLimit, np.inf)
+        limits = self._theta_v
+        self.effort_limit = np.where(model.effortLimit[limits] > 0,
+                                     model.effortLimit[limits], np.inf)
+        self.velocity_limit = np.where(model.velocityLimit[limits] > 0,
+                                       model.velocityLimit[limits], np.inf)
         # a continuous joint reaches Pinocchio as a revolute one bounded by +-_UNBOUNDED
-        self.continuous = ((model.lowerPositionLimit <= -_UNBOUNDED)
-                           & (model.upperPositionLimit >= _UNBOUNDED))
+        self.continuous = ((model.lowerPositionLimit[limits] <= -_UNBOUNDED)
+                           & (model.upperPositionLimit[limits] >= _UNBOUNDED))
         self._data = self.create_data()
+
+    def _coordinate_map(self) -> np.ndarray:
+        """S (nv_p, n): theta_i at its joint; a tip deflection sum_j phi_j; a slope
+        sum_j psi_j'(L) phi_j."""
+        s = np.zeros((self.model.nv, self.nq))
+        s[self._theta_v, np.arange(self.n_joints)] = 1.0
+        for link in self.flexible_links:
+            row = self.model.joints[link.deflection_joint].idx_v   # the slope joint is next
+            columns = np.arange(self.nq)[self.n_joints:][link.modes]
+            s[row, columns] = 1.0
+            s[row + 1, columns] = link.beam.tip_slopes
+        return s
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -171,44 +214,36 @@ class FlexibleArm:
                   gravity: tuple[float, float, float] | None = None) -> FlexibleArm:
         """Load an arm from a URDF carrying a ``<pinflex>`` element (see :mod:`pinflex.model.description`).
 
-        ``n_modes``, ``damping_ratio`` and ``gravity`` override the file's values. Anything that
-        is not a planar chain of revolute joints ending in the flexible link is a ModelError.
+        ``n_modes``, ``damping_ratio`` and ``gravity`` override the file's values (the first two
+        a number for every flexible link, or one per flexible link in chain order). Anything that is not a planar chain of revolute joints whose
+        last link is flexible is a ModelError.
         """
-        if not isinstance(path, str | os.PathLike):
-            raise InputError(f"path must be a file path, got {path!r}")
-        if n_modes is not None and count(n_modes, "n_modes") > MAX_MODES:
-            raise InputError(modes_beyond_precision(n_modes))
-        if damping_ratio is not None:
-            damping_ratio = non_negative(damping_ratio, "damping_ratio")
-        if gravity is not None:
-            try:
-                g = np.asarray(gravity, dtype=float)
-            except (TypeError, ValueError):
-                g = None
-            if g is None or g.shape != (3,) or not np.isfinite(g).all():
-                raise InputError(f"gravity must be 3 finite numbers (m/s^2), got {gravity!r}")
-        path = Path(path)
-        tree = parse_urdf_file(path)
-        root = tree.getroot()
-        description = read_flexible_link(root, source=str(path))
-        check_rigid_part(root, str(path))
-        beam = description.beam(n_modes=n_modes, damping_ratio=damping_ratio)
-        _continuous_as_revolute(root)
-        with _captured_stderr() as messages:
-            try:
-                model = pin.buildModelFromXML(etree.tostring(root, encoding="unicode"))
-            except Exception:  # Pinocchio's parser raises plain RuntimeError/ValueError
-                model = None
-        if model is None:
-            # urdfdom explains itself on stderr only: bring its words into the message.
-            detail = " ".join(line.strip() for line in messages() if line.startswith("Error:"))
-            raise ModelError(f"Pinocchio cannot build a model from {path}: "
-                             f"{detail.replace('Error: ', '') or 'invalid URDF'}")
-        model.gravity = pin.Motion(np.asarray(gravity if gravity is not None
-                                              else description.gravity, dtype=float), np.zeros(3))
-        _check_planar_chain(model, description, str(path))
-        digest = hashlib.sha256(path.read_bytes()).hexdigest()
-        return cls(model, beam, description.link, source=str(path), source_sha256=digest)
+        from .loading import load_arm   # the loader builds arms: it imports this module
+
+        return load_arm(cls, path, n_modes=n_modes, damping_ratio=damping_ratio,
+                        gravity=gravity)
+
+    @property
+    def beam(self) -> EulerBernoulliBeam:
+        """The beam of the arm's only flexible link (an arm with several: ``flexible_links``)."""
+        return self._only_link().beam
+
+    @property
+    def flexible_link(self) -> str:
+        """The name of the arm's only flexible link (an arm with several: ``flexible_links``)."""
+        return self._only_link().name
+
+    @property
+    def flexible_frame(self) -> int:
+        """The Pinocchio frame of the arm's only flexible link."""
+        return self._only_link().frame
+
+    def _only_link(self) -> FlexibleLink:
+        if len(self.flexible_links) != 1:
+            names = ", ".join(link.name for link in self.flexible_links)
+            raise ModelError(f"{self!r} has {len(self.flexible_links)} flexible links ({names}): "
+                             "use arm.flexible_links")
+        return self.flexible_links[0]
 
     def wrap_angles(self, theta: np.ndarray) -> np.ndarray:
         """Joint angles (..., N) rad with those of the continuous joints wrapped into (-pi, pi]
@@ -222,51 +257,47 @@ class FlexibleArm:
         return ArmData(self)
 
     def natural_frequencies(self) -> np.ndarray:
-        """omega_j (rad/s, ascending) of the flexible link, clamped at its hub, payload at the tip."""
-        return self.beam.natural_frequencies.copy()
+        """omega (rad/s): each flexible link's clamped-loaded frequencies (clamped at its joint,
+        loaded at its tip, docs/model.md section 2), links in chain order, modes ascending, (M,)."""
+        return np.concatenate([link.beam.natural_frequencies for link in self.flexible_links])
 
     # ------------------------------------------------------------------ kinematics
+    def _rigid_configuration(self, theta: np.ndarray) -> np.ndarray:
+        """q_p of the undeformed arm, (..., nv_p)."""
+        qp = np.zeros((*np.shape(theta)[:-1], self.model.nv))
+        qp[..., self._theta_v] = theta
+        return qp
+
     def rigid_tip(self, theta: np.ndarray, data: ArmData | None = None) -> np.ndarray:
-        """sigma(theta): the undeformed link N's end in the base XY plane, (2,) m."""
+        """sigma(theta): the undeformed arm's tip in the base XY plane, (2,) m."""
         theta = self._vector(theta, self.n_joints, "theta")
         d = self._buffers(data).pin
-        pin.forwardKinematics(self.model, d, theta)
+        pin.forwardKinematics(self.model, d, self._rigid_configuration(theta))
         return pin.updateFramePlacement(self.model, d, self.tip_frame).translation[:2].copy()
 
     def elastic_tip(self, q: np.ndarray, data: ArmData | None = None) -> np.ndarray:
-        """p_N + R_N (L_N, delta): the deformed tip in the base XY plane, (2,) m."""
+        """The deformed arm's tip in the base XY plane, (2,) m: p_N + R_N (L_N, delta_N) for a
+        flexible last link, on a chain whose every flexible link is deformed."""
         q = self._vector(q, self.nq, "q")
         d = self._buffers(data).pin
-        pin.forwardKinematics(self.model, d, q[: self.n_joints])
-        tip = pin.updateFramePlacement(self.model, d, self.tip_frame)
-        return (tip.translation + tip.rotation[:, 1] * np.sum(q[self.n_joints:]))[:2].copy()
+        pin.forwardKinematics(self.model, d, self.coordinate_map @ q)
+        return pin.updateFramePlacement(self.model, d, self.tip_frame).translation[:2].copy()
 
     def elastic_tip_batch(self, q: np.ndarray, data: ArmData | None = None
                           ) -> tuple[np.ndarray, np.ndarray]:
-        """The deformed tip p_e = p_N + R_N (L_N, delta) at m configurations q (m, n): (m, 2) m,
-        and its Jacobian d p_e / d q (m, 2, n).
-
-        d p_e / d theta = zeta - R_N e_x delta (d alpha_N / d theta), alpha_N frame N's angle
-        about z; d p_e / d phi_j = R_N e_y (psi_j(L_N) = 1).
-        """
+        """The deformed tip p_e(q) at m configurations q (m, n): (m, 2) m, and its Jacobian
+        d p_e / d q = J_tip(S q) S (m, 2, n), J_tip the tip frame's (world-aligned) Jacobian."""
         q = self._matrix(q, self.nq, "q")
         d = self._buffers(data).pin
-        m, nj = len(q), self.n_joints
-        theta, delta = q[:, :nj], q[:, nj:].sum(axis=1)
-        origin, rotation = np.empty((m, 3)), np.empty((m, 3, 3))
-        frame_jacobian = np.empty((m, 6, nj))
+        qp = q @ self.coordinate_map.T
+        m, nv = len(q), self.model.nv
+        position, frame_jacobian = np.empty((m, 2)), np.empty((m, 2, nv))
         for k in range(m):
             frame_jacobian[k] = pin.computeFrameJacobian(
-                self.model, d, theta[k], self.tip_frame, pin.LOCAL_WORLD_ALIGNED).reshape(6, nj)
-            placement = d.oMf[self.tip_frame]      # updated by computeFrameJacobian
-            origin[k], rotation[k] = placement.translation, placement.rotation
-        position = origin[:, :2] + rotation[:, :2, 1] * delta[:, None]
-        jacobian = np.empty((m, 2, self.nq))
-        jacobian[:, :, :nj] = (frame_jacobian[:, :2]
-                               - (rotation[:, :2, 0] * delta[:, None])[:, :, None]
-                               * frame_jacobian[:, 5][:, None, :])
-        jacobian[:, :, nj:] = rotation[:, :2, 1][:, :, None]
-        return position, jacobian
+                self.model, d, qp[k], self.tip_frame,
+                pin.LOCAL_WORLD_ALIGNED).reshape(6, nv)[:2]
+            position[k] = d.oMf[self.tip_frame].translation[:2]   # updated by the Jacobian
+        return position, frame_jacobian @ self.coordinate_map
 
     def rigid_tip_motion_batch(self, theta: np.ndarray, dtheta: np.ndarray, ddtheta: np.ndarray,
                                data: ArmData | None = None, derivatives: bool = False
@@ -285,11 +316,14 @@ class FlexibleArm:
         """
         theta, dtheta, ddtheta = self._batch(self.n_joints, theta=theta, dtheta=dtheta,
                                              ddtheta=ddtheta)
-        raw = self._local_frame_motion(self._buffers(data), self.tip_frame, theta, dtheta,
-                                       ddtheta, derivatives, jacobian=True, placement=True)
+        raw = self._local_frame_motion(
+            self._buffers(data), self.tip_frame, self._rigid_configuration(theta),
+            self._rigid_configuration(dtheta), self._rigid_configuration(ddtheta), derivatives,
+            jacobian=True, placement=True)
+        joints = self._theta_v
         origin, rotation, velocity, acceleration = (raw.origin, raw.rotation, raw.velocity,
                                                     raw.acceleration)
-        jacobian, v_dq, a_dq, a_dv = raw.jacobian, raw.v_dq, raw.a_dq, raw.a_dv
+        jacobian = raw.jacobian[..., joints]
         planar = rotation[:, :2, :2]                  # R(alpha) in the plane
         v, omega = velocity[:, :2], velocity[:, 5:6]
         classical = acceleration[:, :2] + omega * _perpendicular(v)       # a + omega x v
@@ -299,6 +333,7 @@ class FlexibleArm:
                   "acceleration": np.einsum("kij,kj->ki", planar, classical)}
         if not derivatives:
             return motion
+        v_dq, a_dq, a_dv = (raw.v_dq[..., joints], raw.a_dq[..., joints], raw.a_dv[..., joints])
         turn = jacobian[:, 5:6]                       # d alpha / d theta, (m, 1, N)
 
         def classical_partial(d_acceleration: np.ndarray, d_velocity: np.ndarray) -> np.ndarray:
@@ -313,42 +348,32 @@ class FlexibleArm:
         return motion
 
     def tip_deflection(self, q: np.ndarray) -> float:
-        """delta = w(L_N) = sum_j phi_j (m), since psi_j(L_N) = 1."""
+        """delta = w(L) of the last flexible link = the sum of its phi_j (m), since psi_j(L) = 1."""
+        return float(self.deflections(q)[-1])
+
+    def deflections(self, q: np.ndarray) -> np.ndarray:
+        """Each flexible link's tip deflection w_f(L_f) (F,) m, in chain order."""
         q = self._vector(q, self.nq, "q")
-        return float(np.sum(q[self.n_joints:]))
+        return self.deflection_matrix @ q[self.n_joints:]
 
     def tip_jacobian(self, theta: np.ndarray, data: ArmData | None = None) -> np.ndarray:
         """zeta = d sigma / d theta, (2, N)."""
         theta = self._vector(theta, self.n_joints, "theta")
         d = self._buffers(data).pin
-        jacobian = pin.computeFrameJacobian(self.model, d, theta, self.tip_frame,
-                                            pin.LOCAL_WORLD_ALIGNED)
-        return _columns(jacobian, self.n_joints)[:2].copy()
+        jacobian = pin.computeFrameJacobian(self.model, d, self._rigid_configuration(theta),
+                                            self.tip_frame, pin.LOCAL_WORLD_ALIGNED)
+        return jacobian.reshape(6, self.model.nv)[:2, self._theta_v].copy()
 
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q: np.ndarray, data: ArmData | None = None) -> np.ndarray:
         """B(q), (n, n), symmetric positive definite, kg and kg m^2.
 
-        B_tt = CRBA(theta) + J^T G(phi) J,  B_tp = J^T C,  B_pp = Mphi,
-        with J the (3, N) planar LOCAL Jacobian of frame N and G, C from
-        :meth:`EulerBernoulliBeam.frame_inertia`.
+        B = S^T CRBA(S q) S + sum_f [J_f^T G_f J_f, J_f^T C_f; C_f^T J_f, Mphi_f] (the last on
+        link f's modal rows and columns), J_f the (3, n) planar LOCAL Jacobian of link f's frame
+        and G_f, C_f from :meth:`EulerBernoulliBeam.frame_inertia`.
         """
         q = self._vector(q, self.nq, "q")
-        d = self._buffers(data).pin
-        nj = self.n_joints
-        theta, phi = q[:nj], q[nj:]
-        mass = np.empty((self.nq, self.nq))
-        rigid = mass[:nj, :nj]
-        rigid[:] = pin.crba(self.model, d, theta)
-        rigid[self._lower] = rigid.T[self._lower]      # Pinocchio fills the upper triangle only
-        jacobian = _columns(pin.computeFrameJacobian(self.model, d, theta, self.flexible_frame,
-                                                     pin.LOCAL), nj)[_PLANAR]
-        deformation = jacobian.T @ self.beam.frame_inertia(phi) @ jacobian
-        rigid += 0.5 * (deformation + deformation.T)  # symmetric to the last bit
-        mass[:nj, nj:] = jacobian.T @ self._frame_coupling
-        mass[nj:, :nj] = mass[:nj, nj:].T
-        mass[nj:, nj:] = self.beam.modal_mass
-        return mass
+        return self._mass_matrix_batch(self._buffers(data), q[None])[0]
 
     def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
                          data: ArmData | None = None) -> np.ndarray:
@@ -356,14 +381,15 @@ class FlexibleArm:
         q = self._vector(q, self.nq, "q")
         dq = self._vector(dq, self.nq, "dq")
         ddq = self._vector(ddq, self.nq, "ddq")
-        return self._inverse_dynamics(self._buffers(data), q, dq, ddq)
+        return self._inverse_dynamics_batch(self._buffers(data), q[None], dq[None], ddq[None])[0]
 
     def nonlinear_effects(self, q: np.ndarray, dq: np.ndarray,
                           data: ArmData | None = None) -> np.ndarray:
         """h(q, dq) = C(q, dq) dq + K phi + D dphi + g(q), (n,)."""
         q = self._vector(q, self.nq, "q")
         dq = self._vector(dq, self.nq, "dq")
-        return self._inverse_dynamics(self._buffers(data), q, dq, self._zero_q)
+        return self._inverse_dynamics_batch(self._buffers(data), q[None], dq[None],
+                                            np.zeros((1, self.nq)))[0]
 
     def forward_dynamics(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray,
                          data: ArmData | None = None) -> np.ndarray:
@@ -378,16 +404,18 @@ class FlexibleArm:
         """(kinetic, potential) energy in J; potential = elastic + gravity (Pinocchio's reference)."""
         q = self._vector(q, self.nq, "q")
         dq = self._vector(dq, self.nq, "dq")
-        nj = self.n_joints
-        d = self._buffers(data).pin
-        theta, dtheta, phi, dphi = q[:nj], dq[:nj], q[nj:], dq[nj:]
-        kinetic = pin.computeKineticEnergy(self.model, d, theta, dtheta)
-        potential = pin.computePotentialEnergy(self.model, d, theta)
-        velocity = pin.getFrameVelocity(self.model, d, self.flexible_frame, pin.LOCAL)
-        gravity_local = self._frame_rotation(d).T @ self.gravity
-        kinetic += self.beam.deformation_kinetic_energy(
-            np.array([velocity.linear[0], velocity.linear[1], velocity.angular[2]]), phi, dphi)
-        potential += self.beam.deformation_potential_energy(gravity_local, phi)
+        model, d, nj = self.model, self._buffers(data).pin, self.n_joints
+        qp, vp = self.coordinate_map @ q, self.coordinate_map @ dq
+        kinetic = pin.computeKineticEnergy(model, d, qp, vp)
+        potential = pin.computePotentialEnergy(model, d, qp)
+        for link in self.flexible_links:
+            phi, dphi = q[nj:][link.modes], dq[nj:][link.modes]
+            velocity = pin.getFrameVelocity(model, d, link.frame, pin.LOCAL)
+            gravity_local = d.oMi[link.pin_joint].rotation.T @ self.gravity
+            kinetic += link.beam.deformation_kinetic_energy(
+                np.array([velocity.linear[0], velocity.linear[1], velocity.angular[2]]),
+                phi, dphi)
+            potential += link.beam.deformation_potential_energy(gravity_local, phi)
         return float(kinetic), float(potential)
 
     # ------------------------------------------------------------------ acceleration control
@@ -399,23 +427,45 @@ class FlexibleArm:
         """
         x = self._vector(x, self.nx, "x")
         u = self._vector(u, self.n_joints, "u")
-        data = self._buffers(data)
-        theta, phi, dtheta, dphi = self._split_state(x)
-        motion = self._frame_motion(data, theta, dtheta, u)
-        ddphi = self.beam.modal_acceleration(motion, phi, dphi)
-        wrench = self.beam.frame_wrench(motion, phi, dphi, ddphi)
-        return ddphi, self._rnea(data, theta, dtheta, u, wrench)
+        ddphi, tau = self._acceleration_control(self._buffers(data), x[None], u[None])
+        return ddphi[0], tau[0]
+
+    def acceleration_control_batch(self, x: np.ndarray, u: np.ndarray,
+                                   data: ArmData | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """R1 and R2 at many states: x (m, 2n), u (m, N) -> ddphi (m, M), tau (m, N)."""
+        x = self._batch(self.nx, x=x)
+        u = self._batch(self.n_joints, ("x", len(x)), u=u)
+        return self._acceleration_control(self._buffers(data), x, u)
+
+    def _acceleration_control(self, data: ArmData, x: np.ndarray, u: np.ndarray
+                              ) -> tuple[np.ndarray, np.ndarray]:
+        ddphi0, tau0, slope_phi, slope_tau = self._affine(data, x)
+        return (ddphi0 + np.einsum("kij,kj->ki", slope_phi, u),
+                tau0 + np.einsum("kij,kj->ki", slope_tau, u))
+
+    def acceleration_control_affine_batch(self, x: np.ndarray, data: ArmData | None = None
+                                          ) -> tuple[np.ndarray, ...]:
+        """R1 and R2 as affine maps of u at many states: R1 = ddphi0 + A u, R2 = tau0 + B_u u.
+
+        x (m, 2n) -> ddphi0 (m, M), tau0 (m, N), A = dR1/du (m, M, N), B_u = dR2/du (m, N, N),
+        with A = -B_pp^-1 B_pt and B_u = B_tt + B_tp A the Schur complement of B in its joint
+        block.
+        """
+        x = self._matrix(x, self.nx, "x")
+        return self._affine(self._buffers(data), x)
+
+    def _affine(self, data: ArmData, x: np.ndarray) -> tuple[np.ndarray, ...]:
+        nj, nq = self.n_joints, self.nq
+        q, dq = x[:, :nq], x[:, nq:]
+        mass = self._mass_matrix_batch(data, q)
+        bias = self._inverse_dynamics_batch(data, q, dq, np.zeros_like(q))
+        return _schur(mass, bias, nj)
 
     def acceleration_control_derivatives(self, x: np.ndarray, u: np.ndarray,
                                          data: ArmData | None = None
                                          ) -> AccelerationControlDerivatives:
-        """R1, R2 and their analytic first derivatives with respect to x and u at one state.
-
-        Pinocchio supplies frame N's velocity and acceleration derivatives and the RNEA
-        derivatives with the beam's wrench held in the joint frame; the beam supplies the
-        partials of its terms; the chain rule joins them (see
-        :meth:`acceleration_control_derivatives_batch`, which this evaluates for one state).
-        """
+        """R1, R2 and their analytic first derivatives with respect to x and u at one state
+        (:meth:`acceleration_control_derivatives_batch` for one state)."""
         x = self._vector(x, self.nx, "x")
         u = self._vector(u, self.n_joints, "u")
         batch = self._derivatives(self._buffers(data), x[None], u[None])
@@ -427,7 +477,8 @@ class FlexibleArm:
         """R1, R2 and their derivatives at many states: x (m, 2n), u (m, N).
 
         The fields carry a leading axis of length m: ddphi (m, M), tau (m, N), ddphi_dx
-        (m, M, 2n), ddphi_du (m, M, N), tau_dx (m, N, 2n), tau_du (m, N, N).
+        (m, M, 2n), ddphi_du (m, M, N), tau_dx (m, N, 2n), tau_du (m, N, N). With P = d ID /
+        d(q, dq) at ddq = [u; R1]: dR1/dx = -B_pp^-1 P_phi, dR2/dx = P_theta + B_tp dR1/dx.
         """
         x = self._batch(self.nx, x=x)
         u = self._batch(self.n_joints, ("x", len(x)), u=u)
@@ -435,93 +486,16 @@ class FlexibleArm:
 
     def _derivatives(self, data: ArmData, x: np.ndarray, u: np.ndarray
                      ) -> AccelerationControlDerivatives:
-        m, nj, nq = len(x), self.n_joints, self.nq
-        theta, phi, dtheta, dphi = x[:, :nj], x[:, nj:nq], x[:, nq:nq + nj], x[:, nq + nj:]
-
-        # Pinocchio, state by state: frame N's motion and its derivatives (LOCAL, planar rows).
-        motion, motion_dtheta, motion_ddtheta, jacobian = self._kinematics_batch(
-            data, theta, dtheta, u, derivatives=True)
-
-        # The beam, over the whole batch.
-        ddphi, p_motion, p_phi, p_dphi = self.beam.modal_acceleration_derivatives(
-            motion, phi, dphi)
-        wrench, w_motion, w_phi, w_dphi, w_ddphi = self.beam.frame_wrench_derivatives(
-            motion, phi, dphi, ddphi)
-        w_motion = w_motion + w_ddphi @ p_motion      # the wrench through ddphi = R1
-        w_phi = w_phi + w_ddphi @ p_phi
-        w_dphi = w_dphi + w_ddphi @ p_dphi
-
-        # Pinocchio again: RNEA and its derivatives with the beam's wrench on joint N.
-        tau, dtau_dq, dtau_dv, dtau_da = self._rnea_batch(data, theta, dtheta, u, wrench,
-                                                          derivatives=True)
-
-        jt = np.swapaxes(jacobian, -1, -2)            # tau += J^T wrench
-        nm = self.n_modes
-        ddphi_dx = np.empty((m, nm, self.nx))
-        ddphi_dx[..., :nj] = p_motion @ motion_dtheta
-        ddphi_dx[..., nj:nq] = p_phi
-        ddphi_dx[..., nq:nq + nj] = p_motion @ motion_ddtheta
-        ddphi_dx[..., nq + nj:] = p_dphi
-        ddphi_du = p_motion[..., 3:] @ jacobian
-        tau_dx = np.empty((m, nj, self.nx))
-        tau_dx[..., :nj] = dtau_dq + jt @ (w_motion @ motion_dtheta)
-        tau_dx[..., nj:nq] = jt @ w_phi
-        tau_dx[..., nq:nq + nj] = dtau_dv + jt @ (w_motion @ motion_ddtheta)
-        tau_dx[..., nq + nj:] = jt @ w_dphi
-        tau_du = dtau_da + jt @ (w_motion[..., 3:] @ jacobian)
-        return AccelerationControlDerivatives(ddphi, tau, ddphi_dx, ddphi_du, tau_dx, tau_du)
-
-    def acceleration_control_batch(self, x: np.ndarray, u: np.ndarray,
-                                   data: ArmData | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """R1 and R2 at many states: x (m, 2n), u (m, N) -> ddphi (m, M), tau (m, N).
-
-        Pinocchio runs state by state (two passes, kinematics then RNEA); the beam's terms run
-        over the whole batch at once.
-        """
-        x = self._batch(self.nx, x=x)
-        u = self._batch(self.n_joints, ("x", len(x)), u=u)
-        data = self._buffers(data)
         nj, nq = self.n_joints, self.nq
-        theta, phi, dtheta, dphi = x[:, :nj], x[:, nj:nq], x[:, nq:nq + nj], x[:, nq + nj:]
-        motion = self._kinematics_batch(data, theta, dtheta, u)
-        ddphi = self.beam.modal_acceleration(motion, phi, dphi)
-        wrench = self.beam.frame_wrench(motion, phi, dphi, ddphi)
-        return ddphi, self._rnea_batch(data, theta, dtheta, u, wrench)
-
-    def acceleration_control_affine_batch(self, x: np.ndarray, data: ArmData | None = None
-                                          ) -> tuple[np.ndarray, ...]:
-        """R1 and R2 as affine maps of u at many states: R1 = ddphi0 + A u, R2 = tau0 + B_u u.
-
-        x (m, 2n) -> ddphi0 (m, M), tau0 (m, N), A = dR1/du (m, M, N), B_u = dR2/du (m, N, N),
-        with A = -Mphi^-1 B_tp^T and B_u = B_tt + B_tp A the Schur complement of B in its joint
-        block. Cheaper than the derivatives when only the dependence on u is needed.
-        """
-        x = self._matrix(x, self.nx, "x")
-        data = self._buffers(data)
-        model, d = self.model, data.pin
-        m, nj, nq = len(x), self.n_joints, self.nq
-        theta, phi, dtheta, dphi = x[:, :nj], x[:, nj:nq], x[:, nq:nq + nj], x[:, nq + nj:]
-        zero = np.zeros((m, nj))
-        rigid = np.empty((m, nj, nj))
-        frame_jacobian = np.empty((m, 6, nj))
-        shape, frame, local = (6, nj), self.flexible_frame, pin.LOCAL
-        for k in range(m):
-            rigid[k] = pin.crba(model, d, theta[k])
-            frame_jacobian[k] = pin.computeFrameJacobian(model, d, theta[k], frame,
-                                                         local).reshape(shape)
-        jacobian = frame_jacobian[:, _PLANAR]
-        motion = self._kinematics_batch(data, theta, dtheta, zero)
-        ddphi = self.beam.modal_acceleration(motion, phi, dphi)
-        wrench = self.beam.frame_wrench(motion, phi, dphi, ddphi)
-        tau = self._rnea_batch(data, theta, dtheta, zero, wrench)
-        lower, upper = self._lower, self._lower[::-1]
-        rigid[:, lower[0], lower[1]] = rigid[:, upper[0], upper[1]]
-        jt = np.swapaxes(jacobian, 1, 2)
-        inertia = self.beam.frame_inertia_batch(phi)                     # (m, 3, 3)
-        coupling = jt @ self.beam.frame_coupling                          # B_tp (m, N, M)
-        slope_phi = -self._inverse_modal_mass @ np.swapaxes(coupling, 1, 2)   # (m, M, N)
-        slope_tau = rigid + jt @ inertia @ jacobian + coupling @ slope_phi
-        return ddphi, tau, slope_phi, 0.5 * (slope_tau + np.swapaxes(slope_tau, 1, 2))
+        ddphi0, tau0, slope_phi, slope_tau = self._affine(data, x)
+        ddphi = ddphi0 + np.einsum("kij,kj->ki", slope_phi, u)
+        tau = tau0 + np.einsum("kij,kj->ki", slope_tau, u)
+        q, dq = x[:, :nq], x[:, nq:]
+        partial, mass = self._inverse_dynamics_derivatives(
+            data, q, dq, np.concatenate((u, ddphi), axis=1))
+        ddphi_dx = -np.linalg.solve(mass[:, nj:, nj:], partial[:, nj:])
+        tau_dx = partial[:, :nj] + mass[:, :nj, nj:] @ ddphi_dx
+        return AccelerationControlDerivatives(ddphi, tau, ddphi_dx, slope_phi, tau_dx, slope_tau)
 
     def state_derivative(self, x: np.ndarray, u: np.ndarray,
                          data: ArmData | None = None) -> np.ndarray:
@@ -530,82 +504,166 @@ class FlexibleArm:
         x = np.asarray(x, dtype=float)
         return np.concatenate([x[self.nq:], np.asarray(u, dtype=float), ddphi])
 
-    # ------------------------------------------------------------------ internals
-    def _split_state(self, x: np.ndarray) -> tuple[np.ndarray, ...]:
-        nj, nq = self.n_joints, self.nq
-        return x[:nj], x[nj:nq], x[nq:nq + nj], x[nq + nj:]
+    # ------------------------------------------------------------------ the inverse dynamics
+    def _inverse_dynamics_batch(self, data: ArmData, q: np.ndarray, dq: np.ndarray,
+                                ddq: np.ndarray) -> np.ndarray:
+        """ID(q, dq, ddq) = S^T RNEA(S q, S dq, S ddq; -W) + the links' modal rows, (m, n)."""
+        nj, smap = self.n_joints, self.coordinate_map
+        qp, vp, ap = q @ smap.T, dq @ smap.T, ddq @ smap.T
+        frames = self._beam_frames(data, qp, vp, ap)
+        wrenches, out_modal = [], np.zeros((len(q), self.n_modes))
+        for link, frame in zip(self.flexible_links, frames):
+            phi, dphi, ddphi = (z[:, nj:][:, link.modes] for z in (q, dq, ddq))
+            wrenches.append(link.beam.frame_wrench(frame.motion, phi, dphi, ddphi))
+            out_modal[:, link.modes] = link.beam.modal_residual(frame.motion, phi, dphi, ddphi)
+        result = self._rnea_batch(data, qp, vp, ap, wrenches) @ smap
+        result[:, nj:] += out_modal
+        return result
 
-    def _inverse_dynamics(self, data: ArmData, q: np.ndarray, dq: np.ndarray,
-                          ddq: np.ndarray) -> np.ndarray:
-        nj = self.n_joints
-        theta, dtheta, ddtheta = q[:nj], dq[:nj], ddq[:nj]
-        phi, dphi, ddphi = q[nj:], dq[nj:], ddq[nj:]
-        motion = self._frame_motion(data, theta, dtheta, ddtheta)
-        wrench = self.beam.frame_wrench(motion, phi, dphi, ddphi)
-        tau = self._rnea(data, theta, dtheta, ddtheta, wrench)
-        return np.concatenate([tau, self.beam.modal_residual(motion, phi, dphi, ddphi)])
+    def _mass_matrix_batch(self, data: ArmData, q: np.ndarray) -> np.ndarray:
+        """B at m configurations (m, n, n) (:meth:`mass_matrix`)."""
+        model, d, smap, nj = self.model, data.pin, self.coordinate_map, self.n_joints
+        m, nv = len(q), model.nv
+        qp = q @ smap.T
+        rigid = np.empty((m, nv, nv))
+        jacobians = [np.empty((m, 6, nv)) for _ in self.flexible_links]
+        world, local = pin.Convention.WORLD, pin.LOCAL
+        for k in range(m):
+            rigid[k] = pin.crba(model, d, qp[k], world)    # WORLD: the joint Jacobians too
+            for link, jacobian in zip(self.flexible_links, jacobians):
+                jacobian[k] = pin.getFrameJacobian(model, d, link.frame, local)
+        jacobians = [jacobian[:, _PLANAR] for jacobian in jacobians]
+        lower, upper = self._lower, self._lower[::-1]
+        rigid[:, lower[0], lower[1]] = rigid[:, upper[0], upper[1]]   # Pinocchio fills the upper
+        mass = smap.T @ rigid @ smap
+        for link, jacobian in zip(self.flexible_links, jacobians):
+            self._add_line_inertia(mass, link, jacobian @ smap, q[:, nj:][:, link.modes])
+        return 0.5 * (mass + np.swapaxes(mass, 1, 2))                 # symmetric to the last bit
 
-    def _frame_rotation(self, d: pin.Data) -> np.ndarray:
-        return d.oMi[self.flexible_joint].rotation
+    def _add_line_inertia(self, mass: np.ndarray, link: FlexibleLink, jacobian: np.ndarray,
+                          phi: np.ndarray) -> None:
+        """B += [J^T G J, J^T C; C^T J, Mphi] of link f's line mass, J (m, 3, n) in q."""
+        beam, rows = link.beam, np.arange(self.n_joints, self.nq)[link.modes]
+        jt = np.swapaxes(jacobian, 1, 2)
+        mass += jt @ beam.frame_inertia_batch(phi) @ jacobian
+        coupling = jt @ beam.frame_coupling                           # (m, n, M_f)
+        mass[:, :, rows] += coupling
+        mass[:, rows, :] += np.swapaxes(coupling, 1, 2)
+        mass[:, rows[:, None], rows] += beam.line_modal_mass
 
-    def _kinematics_batch(self, data: ArmData, theta: np.ndarray, dtheta: np.ndarray,
-                          ddtheta: np.ndarray, derivatives: bool = False):
-        """Frame N's motion [v_x, v_y, omega, a_x, a_y, domega] (LOCAL, gravity folded into
-        a_x, a_y) at m joint states (m, N each): (m, 6); with ``derivatives`` also d motion /
-        d theta and d motion / d dtheta (m, 6, N) and the planar Jacobian J (m, 3, N).
+    def _inverse_dynamics_derivatives(self, data: ArmData, q: np.ndarray, dq: np.ndarray,
+                                      ddq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """d ID / d(q, dq) (m, n, 2n) and B = d ID / d ddq (m, n, n) at (q, dq, ddq).
 
-        The loop only calls Pinocchio and stores its raw output: the planar rows and the
-        gravity are taken afterwards over the whole batch, where numpy does them at once.
+        Pinocchio differentiates the RNEA at fixed link wrenches and the links' frame motions;
+        the beams differentiate their wrenches and modal rows; the chain rule joins them.
         """
-        raw = self._local_frame_motion(data, self.flexible_frame, theta, dtheta, ddtheta,
-                                       derivatives, placement=self._in_plane_gravity)
-        velocity, acceleration, rotation = raw.velocity, raw.acceleration, raw.rotation
-        motion = np.concatenate((velocity, acceleration), axis=1)[:, _PLANAR_MOTION]
-        if rotation is not None:
-            gravity_local = np.einsum("kji,j->ki", rotation, self.gravity)[:, :2]   # R^T g
-            motion[:, 3:5] -= gravity_local
-        if not derivatives:
-            return motion
-        jacobian = raw.jacobian[:, _PLANAR]           # d nu / d dtheta = d dnu / d u
-        motion_dtheta = np.concatenate((raw.v_dq[:, _PLANAR], raw.a_dq[:, _PLANAR]), axis=1)
-        motion_ddtheta = np.concatenate((jacobian, raw.a_dv[:, _PLANAR]), axis=1)
-        if rotation is not None:
-            # d(R^T g)/d angle = (g_y, -g_x) in frame N, and the accelerations carry -R^T g.
-            rotation_rate = jacobian[:, 2]            # d(angle of frame N) / d theta
-            motion_dtheta[:, AX] -= gravity_local[:, 1:2] * rotation_rate
-            motion_dtheta[:, AY] += gravity_local[:, 0:1] * rotation_rate
-        return motion, motion_dtheta, motion_ddtheta, jacobian
+        nj, smap = self.n_joints, self.coordinate_map
+        qp, vp, ap = q @ smap.T, dq @ smap.T, ddq @ smap.T
+        frames = self._beam_frames(data, qp, vp, ap, derivatives=True)
+        m, n = len(q), self.nq
+        partial, wrenches = np.zeros((m, n, 2 * n)), []
+        for link, frame in zip(self.flexible_links, frames):
+            wrenches.append(self._add_line_partials(partial, link, frame, q, dq, ddq))
+        _, dtau_dq, dtau_dv, dtau_da = self._rnea_batch(data, qp, vp, ap, wrenches,
+                                                        derivatives=True)
+        partial[:, :, :n] += smap.T @ dtau_dq @ smap
+        partial[:, :, n:] += smap.T @ dtau_dv @ smap
+        mass = smap.T @ dtau_da @ smap
+        for link, frame in zip(self.flexible_links, frames):
+            self._add_line_inertia(mass, link, frame.jacobian, q[:, nj:][:, link.modes])
+        return partial, 0.5 * (mass + np.swapaxes(mass, 1, 2))
 
-    def _local_frame_motion(self, data: ArmData, frame: int, theta: np.ndarray,
-                            dtheta: np.ndarray, ddtheta: np.ndarray, derivatives: bool,
-                            jacobian: bool = False, placement: bool = False) -> _FrameMotion:
-        """Pinocchio's spatial motion of ``frame`` in its LOCAL axes at m joint states, one
-        pass per state that only calls Pinocchio and stores its raw output (what is made of it
-        is done over the whole batch, where numpy does it at once). The Jacobian comes with
-        the derivatives, or on its own with ``jacobian``; the placement with ``placement``."""
+    def _add_line_partials(self, partial: np.ndarray, link: FlexibleLink, frame: _BeamFrame,
+                           q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """Add link f's share of d ID / d(q, dq) through its wrench (the joint rows, J^T W)
+        and its modal rows; return the wrench (m, 3) for the RNEA."""
+        beam, nj, n = link.beam, self.n_joints, self.nq
+        rows = np.arange(nj, n)[link.modes]
+        phi, dphi, ddphi = (z[:, nj:][:, link.modes] for z in (q, dq, ddq))
+        wrench, w_motion, w_phi, w_dphi, _ = beam.frame_wrench_derivatives(
+            frame.motion, phi, dphi, ddphi)
+        r_motion, r_phi, r_dphi, _ = beam.modal_residual_derivatives(frame.motion, phi)
+        d_wrench = np.concatenate((w_motion @ frame.d_q, w_motion @ frame.d_dq), axis=2)
+        d_wrench[:, :, rows] += w_phi
+        d_wrench[:, :, n + rows] += w_dphi
+        partial += np.swapaxes(frame.jacobian, 1, 2) @ d_wrench       # tau += J^T W
+        d_modal = np.concatenate((r_motion @ frame.d_q, r_motion @ frame.d_dq), axis=2)
+        d_modal[:, :, rows] += r_phi
+        d_modal[:, :, n + rows] += r_dphi
+        partial[:, rows] += d_modal
+        return wrench
+
+    def _beam_frames(self, data: ArmData, qp: np.ndarray, vp: np.ndarray, ap: np.ndarray,
+                     derivatives: bool = False) -> list[_BeamFrame]:
+        """Each flexible link's frame motion at m states of the extended model, gravity folded
+        in as in the RNEA, (a_x, a_y) -= (R^T g)_xy; with derivatives, in the arm's q."""
+        raws = self._frame_motions(data, qp, vp, ap, derivatives)
+        smap, frames = self.coordinate_map, []
+        for raw in raws:
+            motion = np.concatenate((raw.velocity, raw.acceleration), axis=1)[:, _PLANAR_MOTION]
+            gravity_local = None
+            if raw.rotation is not None:
+                gravity_local = np.einsum("kji,j->ki", raw.rotation, self.gravity)[:, :2]
+                motion[:, 3:5] -= gravity_local
+            if not derivatives:
+                frames.append(_BeamFrame(motion))
+                continue
+            jacobian = raw.jacobian[:, _PLANAR] @ smap          # d nu / d dq = d dnu / d ddq
+            d_q = np.concatenate((raw.v_dq[:, _PLANAR], raw.a_dq[:, _PLANAR]), axis=1) @ smap
+            d_dq = np.concatenate((jacobian, raw.a_dv[:, _PLANAR] @ smap), axis=1)
+            if gravity_local is not None:
+                # d(R^T g)/d angle = (g_y, -g_x) in the frame; the accelerations carry -R^T g.
+                rotation_rate = jacobian[:, 2]                  # d(frame angle) / d q
+                d_q[:, AX] -= gravity_local[:, 1:2] * rotation_rate
+                d_q[:, AY] += gravity_local[:, 0:1] * rotation_rate
+            frames.append(_BeamFrame(motion, d_q, d_dq, jacobian))
+        return frames
+
+    def _frame_motions(self, data: ArmData, qp: np.ndarray, vp: np.ndarray, ap: np.ndarray,
+                       derivatives: bool) -> list[_FrameMotion]:
+        """Pinocchio's spatial motion of every flexible link's frame in its LOCAL axes at m
+        states, one pass per state that only calls Pinocchio and stores its raw output."""
         model, d = self.model, data.pin
-        m, nj = len(theta), self.n_joints
-        local, shape = pin.LOCAL, (6, nj)
-        raw = _FrameMotion(np.empty((m, 6)), np.empty((m, 6)))
-        if derivatives or jacobian:
-            raw.jacobian = np.empty((m, 6, nj))
-        if derivatives:
-            raw.v_dq, raw.a_dq, raw.a_dv = (np.empty((m, 6, nj)) for _ in range(3))
-        if placement:
-            raw.origin, raw.rotation = np.empty((m, 3)), np.empty((m, 3, 3))
+        m, nv, local = len(qp), model.nv, pin.LOCAL
+        raws = [_blank_motion(m, nv, derivatives, derivatives, self._in_plane_gravity)
+                for _ in self.flexible_links]
         for k in range(m):
             if derivatives:
-                pin.computeForwardKinematicsDerivatives(model, d, theta[k], dtheta[k], ddtheta[k])
+                pin.computeForwardKinematicsDerivatives(model, d, qp[k], vp[k], ap[k])
+            else:
+                pin.forwardKinematics(model, d, qp[k], vp[k], ap[k])
+            for link, raw in zip(self.flexible_links, raws):
+                if derivatives:
+                    parts = pin.getFrameAccelerationDerivatives(model, d, link.frame, local)
+                    raw.v_dq[k], raw.a_dq[k], raw.a_dv[k], raw.jacobian[k] = (
+                        part.reshape(6, nv) for part in parts)
+                raw.velocity[k] = pin.getFrameVelocity(model, d, link.frame, local).vector
+                raw.acceleration[k] = pin.getFrameAcceleration(model, d, link.frame, local).vector
+                if raw.rotation is not None:
+                    raw.rotation[k] = d.oMi[link.pin_joint].rotation
+        return raws
+
+    def _local_frame_motion(self, data: ArmData, frame: int, qp: np.ndarray, vp: np.ndarray,
+                            ap: np.ndarray, derivatives: bool, jacobian: bool = False,
+                            placement: bool = False) -> _FrameMotion:
+        """Pinocchio's spatial motion of ``frame`` in its LOCAL axes at m states of the
+        extended model (the Jacobian with the derivatives or with ``jacobian``, the placement
+        with ``placement``)."""
+        model, d = self.model, data.pin
+        m, nv, local = len(qp), model.nv, pin.LOCAL
+        raw = _blank_motion(m, nv, derivatives or jacobian, derivatives, placement)
+        for k in range(m):
+            if derivatives:
+                pin.computeForwardKinematicsDerivatives(model, d, qp[k], vp[k], ap[k])
                 parts = pin.getFrameAccelerationDerivatives(model, d, frame, local)
-                raw.v_dq[k] = parts[0].reshape(shape)
-                raw.a_dq[k] = parts[1].reshape(shape)
-                raw.a_dv[k] = parts[2].reshape(shape)
-                raw.jacobian[k] = parts[3].reshape(shape)
+                raw.v_dq[k], raw.a_dq[k], raw.a_dv[k], raw.jacobian[k] = (
+                    part.reshape(6, nv) for part in parts)
             else:
                 if jacobian:
-                    raw.jacobian[k] = pin.computeFrameJacobian(model, d, theta[k], frame,
-                                                               local).reshape(shape)
-                pin.forwardKinematics(model, d, theta[k], dtheta[k], ddtheta[k])
+                    raw.jacobian[k] = pin.computeFrameJacobian(model, d, qp[k], frame,
+                                                               local).reshape(6, nv)
+                pin.forwardKinematics(model, d, qp[k], vp[k], ap[k])
             raw.velocity[k] = pin.getFrameVelocity(model, d, frame, local).vector
             raw.acceleration[k] = pin.getFrameAcceleration(model, d, frame, local).vector
             if placement:
@@ -613,54 +671,37 @@ class FlexibleArm:
                 raw.origin[k], raw.rotation[k] = pose.translation, pose.rotation
         return raw
 
-    def _rnea_batch(self, data: ArmData, theta: np.ndarray, dtheta: np.ndarray,
-                    ddtheta: np.ndarray, wrench: np.ndarray, derivatives: bool = False):
-        """Joint torques (m, N) of Pinocchio's RNEA with the beam's planar wrench (m, 3) on
-        joint N; with ``derivatives`` also d tau / d theta, d dtheta, d ddtheta (m, N, N)
-        at fixed wrench (the lower triangle of the last filled in)."""
+    def _rnea_batch(self, data: ArmData, qp: np.ndarray, vp: np.ndarray, ap: np.ndarray,
+                    wrenches: list[np.ndarray], derivatives: bool = False):
+        """Pinocchio's RNEA of the extended model (m, nv_p) with each link's planar wrench
+        (m, 3) pushing back on its joint; with ``derivatives`` also d tau / d q_p, d v_p,
+        d a_p (m, nv_p, nv_p) at fixed wrenches (the lower triangle of the last filled in)."""
         model, d = self.model, data.pin
-        m, nj = len(theta), self.n_joints
-        # The beam's deformation pushes back on frame N with -wrench.
-        linear, angular = np.zeros((m, 3)), np.zeros((m, 3))
-        linear[:, :2], angular[:, 2] = -wrench[:, :2], -wrench[:, 2]
-        force = data.fext[self.flexible_joint]        # a reference into Pinocchio's vector
-        tau = np.empty((m, nj))
+        m, nv = len(qp), model.nv
+        forces = []
+        for link, wrench in zip(self.flexible_links, wrenches):
+            linear, angular = np.zeros((m, 3)), np.zeros((m, 3))
+            linear[:, :2], angular[:, 2] = -wrench[:, :2], -wrench[:, 2]
+            forces.append((data.fext[link.pin_joint], linear, angular))
+        tau = np.empty((m, nv))
         if not derivatives:
             for k in range(m):
-                force.linear, force.angular = linear[k], angular[k]
-                tau[k] = pin.rnea(model, d, theta[k], dtheta[k], ddtheta[k], data.fext)
+                for force, linear, angular in forces:
+                    force.linear, force.angular = linear[k], angular[k]
+                tau[k] = pin.rnea(model, d, qp[k], vp[k], ap[k], data.fext)
             return tau
-        dtau_dq, dtau_dv, dtau_da = (np.empty((m, nj, nj)) for _ in range(3))
+        dtau_dq, dtau_dv, dtau_da = (np.empty((m, nv, nv)) for _ in range(3))
         for k in range(m):
-            force.linear, force.angular = linear[k], angular[k]
+            for force, linear, angular in forces:
+                force.linear, force.angular = linear[k], angular[k]
             dtau_dq[k], dtau_dv[k], dtau_da[k] = pin.computeRNEADerivatives(
-                model, d, theta[k], dtheta[k], ddtheta[k], data.fext)
+                model, d, qp[k], vp[k], ap[k], data.fext)
             tau[k] = d.tau
         lower, upper = self._lower, self._lower[::-1]
         dtau_da[:, lower[0], lower[1]] = dtau_da[:, upper[0], upper[1]]  # Pinocchio fills the upper
         return tau, dtau_dq, dtau_dv, dtau_da
 
-    # One state: the same as the batches with m = 1, without their bookkeeping (a single
-    # state's B and h are evaluated often enough, in simulations, for it to count).
-    def _frame_motion(self, data: ArmData, theta: np.ndarray, dtheta: np.ndarray,
-                      ddtheta: np.ndarray) -> np.ndarray:
-        model, d, frame = self.model, data.pin, self.flexible_frame
-        pin.forwardKinematics(model, d, theta, dtheta, ddtheta)
-        motion = np.concatenate((pin.getFrameVelocity(model, d, frame, pin.LOCAL).vector,
-                                 pin.getFrameAcceleration(model, d, frame, pin.LOCAL).vector)
-                                )[_PLANAR_MOTION]
-        if self._in_plane_gravity:
-            rotation = pin.updateFramePlacement(model, d, frame).rotation
-            motion[3:5] -= (rotation.T @ self.gravity)[:2]
-        return motion
-
-    def _rnea(self, data: ArmData, theta: np.ndarray, dtheta: np.ndarray, ddtheta: np.ndarray,
-              wrench: np.ndarray) -> np.ndarray:
-        force = data.fext[self.flexible_joint]
-        force.linear = np.array([-wrench[0], -wrench[1], 0.0])
-        force.angular = np.array([0.0, 0.0, -wrench[2]])
-        return pin.rnea(self.model, data.pin, theta, dtheta, ddtheta, data.fext).copy()
-
+    # ------------------------------------------------------------------ checks
     def _buffers(self, data: object) -> ArmData:
         """``data``, buffers of this arm's own (refused if another arm made them), or the arm's."""
         if data is None:
@@ -709,8 +750,33 @@ class FlexibleArm:
         return array
 
     def __repr__(self) -> str:
+        links = ", ".join(f"{link.name!r} ({link.beam.n_modes})" for link in self.flexible_links)
         return (f"FlexibleArm({self.model.name!r}, {self.n_joints} joints, {self.n_modes} modes, "
-                f"flexible link {self.flexible_link!r})")
+                f"flexible link{'s' if len(self.flexible_links) > 1 else ''} {links})")
+
+
+def _schur(mass: np.ndarray, bias: np.ndarray, nj: int) -> tuple[np.ndarray, ...]:
+    """R1 = ddphi0 + A u, R2 = tau0 + B_u u from B (m, n, n) and h (m, n): A = -B_pp^-1 B_pt,
+    ddphi0 = -B_pp^-1 h_p, tau0 = h_t + B_tp ddphi0, B_u = B_tt + B_tp A (symmetric)."""
+    modal, coupling = mass[:, nj:, nj:], mass[:, nj:, :nj]
+    solved = np.linalg.solve(modal, np.concatenate((bias[:, nj:, None], coupling), axis=2))
+    ddphi0, slope_phi = -solved[:, :, 0], -solved[:, :, 1:]
+    coupling_t = np.swapaxes(coupling, 1, 2)
+    tau0 = bias[:, :nj] + np.einsum("kij,kj->ki", coupling_t, ddphi0)
+    slope_tau = mass[:, :nj, :nj] + coupling_t @ slope_phi
+    return ddphi0, tau0, slope_phi, 0.5 * (slope_tau + np.swapaxes(slope_tau, 1, 2))
+
+
+def _blank_motion(m: int, nv: int, jacobian: bool, derivatives: bool,
+                  placement: bool) -> _FrameMotion:
+    raw = _FrameMotion(np.empty((m, 6)), np.empty((m, 6)))
+    if jacobian:
+        raw.jacobian = np.empty((m, 6, nv))
+    if derivatives:
+        raw.v_dq, raw.a_dq, raw.a_dv = (np.empty((m, 6, nv)) for _ in range(3))
+    if placement:
+        raw.origin, raw.rotation = np.empty((m, 3)), np.empty((m, 3, 3))
+    return raw
 
 
 def _perpendicular(vector: np.ndarray) -> np.ndarray:
@@ -718,96 +784,8 @@ def _perpendicular(vector: np.ndarray) -> np.ndarray:
     return np.stack([-vector[:, 1], vector[:, 0]], axis=1)
 
 
-# ---------------------------------------------------------------------------------------------
-# Loading checks
-# ---------------------------------------------------------------------------------------------
-
-
-def _columns(matrix: np.ndarray, n_columns: int) -> np.ndarray:
-    """Pinocchio's matrices with one column come back as vectors: restore the column."""
-    return matrix.reshape(-1, n_columns)
-
-
-@contextmanager
-def _captured_stderr():
-    """Collect what C++ code writes to file descriptor 2 (urdfdom's error lines) meanwhile."""
-    lines: list[str] = []
-    with tempfile.TemporaryFile(mode="w+") as sink:
-        saved = os.dup(2)
-        try:
-            os.dup2(sink.fileno(), 2)
-            yield lambda: lines
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            sink.seek(0)
-            lines.extend(sink.read().splitlines())
-
-
 #: The position bounds a continuous joint is given as a revolute one (rad): none in effect.
 _UNBOUNDED = 1e10
-
-
-def _continuous_as_revolute(root: etree._Element) -> None:
-    """Pinocchio models a continuous joint by (cos, sin); pinflex uses the angle itself."""
-    for joint in root.findall("joint"):
-        if joint.get("type") == "continuous":
-            joint.set("type", "revolute")
-            limit = joint.find("limit")
-            if limit is None:
-                limit = etree.SubElement(joint, "limit", effort="0", velocity="0")
-            limit.set("lower", f"{-_UNBOUNDED:g}")
-            limit.set("upper", f"{_UNBOUNDED:g}")
-
-
-def _check_planar_chain(model: pin.Model, description: FlexibleLinkDescription,
-                        source: str) -> None:
-    """A serial chain of revolute joints about axes parallel to the base z, ending in the beam."""
-    names = list(model.names)
-    if model.njoints < 2:
-        raise ModelError(f"{source}: no movable joint")
-    for j in range(1, model.njoints):
-        kind = model.joints[j].shortname()
-        if kind in _PRISMATIC:
-            raise ModelError(f"{source}: joint '{names[j]}' is prismatic; pinflex supports "
-                             "revolute joints only")
-        if kind not in _REVOLUTE:
-            raise ModelError(f"{source}: joint '{names[j]}' is of kind {kind}; pinflex supports "
-                             "revolute joints only")
-    for j in range(model.njoints):
-        children = [names[k] for k in range(1, model.njoints) if model.parents[k] == j]
-        if len(children) > 1:
-            carrier = "the base" if j == 0 else f"joint '{names[j]}'"
-            raise ModelError(f"{source}: {carrier} carries {len(children)} joints "
-                             f"({', '.join(children)}): pinflex needs a serial chain, not a "
-                             "branching tree")
-    frame_id = model.getFrameId(description.link, pin.BODY)
-    frame = model.frames[frame_id]
-    if frame.parentJoint != model.njoints - 1:
-        raise ModelError(f"{source}: flexible link '{description.link}' is carried by joint "
-                         f"'{names[frame.parentJoint]}', but it must be the last link of the "
-                         f"chain (after joint '{names[-1]}')")
-    if not frame.placement.isIdentity(1e-12):
-        raise ModelError(f"{source}: flexible link '{description.link}' is not the child link of "
-                         "a movable joint")
-    data = model.createData()
-    q0 = np.zeros(model.nq)
-    pin.computeJointJacobians(model, data, q0)
-    axes = _columns(data.J, model.nv)[3:]            # world angular part, one column per joint
-    for j in range(model.nv):
-        axis = axes[:, j]
-        if abs(axis[0]) > 1e-9 or abs(axis[1]) > 1e-9:
-            raise ModelError(f"{source}: joint '{names[j + 1]}' turns about "
-                             f"{np.round(axis, 6).tolist()} in the base frame; pinflex needs every "
-                             "axis parallel to the base z axis (a planar arm)")
-        if abs(abs(axis[2]) - 1.0) > 1e-9:
-            raise ModelError(f"{source}: joint '{names[j + 1]}' has the axis "
-                             f"{np.round(axis, 6).tolist()}; a revolute joint's <axis xyz> must "
-                             "be a unit vector (here along the base z axis)")
-    beam_z = data.oMi[model.njoints - 1].rotation[:, 2]
-    if abs(abs(beam_z[2]) - 1.0) > 1e-9:
-        raise ModelError(f"{source}: the frame of flexible link '{description.link}' is tilted "
-                         "out of the plane")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -816,7 +794,7 @@ def _check_planar_chain(model: pin.Model, description: FlexibleLinkDescription,
 
 
 def bundled_model(name: str) -> Path:
-    """Path of a bundled URDF: 'paper_arm', 'two_link_vertical' or 'four_link'."""
+    """Path of a bundled URDF by name (``models/<name>.urdf``: 'paper_arm', 'deluca_two_link', ...)."""
     path = MODELS_DIR / f"{name}.urdf"
     if not path.is_file():
         available = sorted(p.stem for p in MODELS_DIR.glob("*.urdf"))

@@ -37,24 +37,57 @@ __all__ = ["MAX_MODES", "EulerBernoulliBeam"]
 MAX_MODES = math.floor((math.log(sys.float_info.max) + math.log(2.0)) / math.pi) - 1
 
 
-def _frequency_function(s: float, mu: float) -> float:
-    """Frequency equation divided by cosh(s), so that it stays finite for large s."""
-    return 1.0 / math.cosh(s) + math.cos(s) + mu * s * (math.cos(s) * math.tanh(s) - math.sin(s))
+def _frequency_function(s: float, mu: float, j: float = 0.0) -> float:
+    """The frequency equation of the clamped beam with a tip mass and rotary inertia, divided
+    by cosh(s) so that it stays finite for large s:
+
+    1 + cos s cosh s + mu s (cos s sinh s - sin s cosh s) - j s^3 (sin s cosh s + cos s sinh s)
+    + mu j s^4 (1 - cos s cosh s) = 0,  mu = m / (rho A L), j = J / (rho A L^3)
+
+    (the determinant of the tip's moment and shear conditions, section 2 of docs/model.md).
+    """
+    c, sn, th, sech = math.cos(s), math.sin(s), math.tanh(s), 1.0 / math.cosh(s)
+    return (sech + c + mu * s * (c * th - sn) - j * s**3 * (sn + c * th)
+            + mu * j * s**4 * (sech - c))
 
 
-def _eigenvalues(mu: float, n_modes: int) -> np.ndarray:
-    """The first ``n_modes`` roots s_j = beta_j L of the clamped-free frequency equation."""
-    # Root j lies below (j + 1/2) pi for any tip mass; scan a grid finer than the
-    # root spacing (about pi) and polish each sign change with Brent's method.
+def _eigenvalues(mu: float, n_modes: int, j: float = 0.0) -> np.ndarray:
+    """The first ``n_modes`` roots s_j = beta_j L of the clamped-loaded frequency equation."""
+    # Root j lies below (j + 1/2) pi for any tip load (a load only lowers the frequencies);
+    # scan a grid finer than the root spacing (about pi) and polish each sign change with
+    # Brent's method.
     grid = np.linspace(1e-9, (n_modes + 1.0) * np.pi, 64 * (n_modes + 1) + 1)
-    values = np.array([_frequency_function(s, mu) for s in grid])
+    values = np.array([_frequency_function(s, mu, j) for s in grid])
     roots = []
     for lo, hi, f_lo, f_hi in zip(grid[:-1], grid[1:], values[:-1], values[1:]):
         if f_lo * f_hi < 0.0:
-            roots.append(brentq(_frequency_function, lo, hi, args=(mu,), xtol=1e-15, rtol=1e-15))
+            roots.append(brentq(_frequency_function, lo, hi, args=(mu, j), xtol=1e-15,
+                                rtol=1e-15))
             if len(roots) == n_modes:
                 break
     return np.array(roots)
+
+
+def _shape_coefficients(s: np.ndarray, mu: float, j: float) -> tuple[np.ndarray, ...]:
+    """psi(xi) = 1/2 G e^(xi - s) + 1/2 H e^-xi - C1 cos xi - C2 sin xi at the roots s, from
+    psi = C1 (cosh - cos) + C2 (sinh - sin) scaled by e^-s, (C1, C2) the null vector of the
+    tip's moment row (or of its shear row, where that one is the better conditioned).
+
+    G = e^s (C1 + C2) is formed without the cancellation of its two O(1) halves, so that high
+    modes keep full precision. Returns (G, H, C1, C2), each (M,).
+    """
+    em, e2m, c, sn = np.exp(-s), np.exp(-2.0 * s), np.cos(s), np.sin(s)
+    ch, sh = 0.5 * (1.0 + e2m), 0.5 * (1.0 - e2m)           # e^-s cosh s, e^-s sinh s
+    js3, mus = j * s**3, mu * s
+    # moment row: EI psi''(L) = J omega^2 psi'(L);  shear row: EI psi'''(L) = -m omega^2 psi(L)
+    moment = (ch + em * c - js3 * (sh + em * sn), sh + em * sn - js3 * (ch - em * c))
+    shear = (sh - em * sn + mus * (ch - em * c), ch + em * c + mus * (sh - em * sn))
+    use_moment = np.hypot(*moment) >= np.hypot(*shear)
+    c1 = np.where(use_moment, moment[1], shear[1])
+    c2 = -np.where(use_moment, moment[0], shear[0])
+    growing = np.where(use_moment, -em + sn - c + js3 * (sn + c - em),
+                       em + c + sn + mus * (c - sn - em))
+    return growing, c1 - c2, c1, c2
 
 
 # ---------------------------------------------------------------------------------------------
@@ -87,12 +120,11 @@ class _MovingFrameTerms:
     are written with few NumPy calls because they run once per state in the solver's loop.
     """
 
-    a: np.ndarray
-    b: np.ndarray
-    modal_mass: np.ndarray
+    line_a: np.ndarray
+    line_b: np.ndarray
+    line_modal_mass: np.ndarray
     stiffness: np.ndarray
     damping: np.ndarray
-    _inverse_terms: tuple[np.ndarray, ...]  # Mphi^-1 a, Mphi^-1 b, (Mphi^-1 K)^T, (Mphi^-1 D)^T
 
     def modal_residual(self, frame_motion: np.ndarray, phi: np.ndarray, dphi: np.ndarray,
                        ddphi: np.ndarray) -> np.ndarray:
@@ -102,35 +134,23 @@ class _MovingFrameTerms:
         """
         vx, _, omega, _, ay, domega = frame_motion.T
         drive = np.asarray(ay + omega * vx)[..., None]
-        return ((ddphi - np.asarray(omega * omega)[..., None] * phi) @ self.modal_mass
-                + drive * self.a + np.asarray(domega)[..., None] * self.b
+        return ((ddphi - np.asarray(omega * omega)[..., None] * phi) @ self.line_modal_mass
+                + drive * self.line_a + np.asarray(domega)[..., None] * self.line_b
                 + phi @ self.stiffness + dphi @ self.damping)
 
-    def modal_acceleration(self, frame_motion: np.ndarray, phi: np.ndarray,
-                           dphi: np.ndarray) -> np.ndarray:
-        """ddphi (m/s^2, shape (..., M)) that zeroes :meth:`modal_residual`: the paper's R1."""
-        vx, _, omega, _, ay, domega = frame_motion.T
-        inv_a, inv_b, inv_k_t, inv_d_t = self._inverse_terms
-        return (np.asarray(omega * omega)[..., None] * phi - phi @ inv_k_t - dphi @ inv_d_t
-                - np.asarray(ay + omega * vx)[..., None] * inv_a
-                - np.asarray(domega)[..., None] * inv_b)
-
-    def modal_acceleration_derivatives(self, frame_motion: np.ndarray, phi: np.ndarray,
-                                       dphi: np.ndarray) -> tuple[np.ndarray, ...]:
-        """ddphi and its partials, for one state or a batch.
-
-        Returns (ddphi (..., M), d/dframe_motion (..., M, 6), d/dphi (..., M, M), d/ddphi (M, M)).
-        """
+    def modal_residual_derivatives(self, frame_motion: np.ndarray, phi: np.ndarray
+                                   ) -> tuple[np.ndarray, ...]:
+        """The partials of :meth:`modal_residual`, for one state or a batch: d/dframe_motion
+        (..., M, 6), d/dphi (..., M, M), d/ddphi = D (M, M), d/dddphi = Mphi (M, M)."""
         vx, _, omega, _, _, _ = frame_motion.T
-        inv_a, inv_b, inv_k_t, inv_d_t = self._inverse_terms
         omega_, vx_ = np.asarray(omega)[..., None], np.asarray(vx)[..., None]
         d_motion = np.zeros((*np.shape(phi), 6))
-        d_motion[..., VX] = -omega_ * inv_a
-        d_motion[..., OMEGA] = -vx_ * inv_a + 2.0 * omega_ * phi
-        d_motion[..., AY] = -inv_a
-        d_motion[..., DOMEGA] = -inv_b
-        d_phi = (omega_ * omega_)[..., None] * np.eye(len(self.a)) - inv_k_t.T
-        return self.modal_acceleration(frame_motion, phi, dphi), d_motion, d_phi, -inv_d_t.T
+        d_motion[..., VX] = omega_ * self.line_a
+        d_motion[..., OMEGA] = vx_ * self.line_a - 2.0 * omega_ * (phi @ self.line_modal_mass)
+        d_motion[..., AY] = self.line_a
+        d_motion[..., DOMEGA] = self.line_b
+        d_phi = self.stiffness - (omega_ * omega_)[..., None] * self.line_modal_mass
+        return d_motion, d_phi, self.damping, self.line_modal_mass
 
     def frame_wrench(self, frame_motion: np.ndarray, phi: np.ndarray, dphi: np.ndarray,
                      ddphi: np.ndarray) -> np.ndarray:
@@ -140,11 +160,11 @@ class _MovingFrameTerms:
         included; the rigid beam's own share is Pinocchio's. Units N, N, N m.
         """
         _, vy, omega, ax, _, domega = frame_motion.T
-        s0, s1 = phi @ self.a, dphi @ self.a
-        m_phi = phi @ self.modal_mass
+        s0, s1 = phi @ self.line_a, dphi @ self.line_a
+        m_phi = phi @ self.line_modal_mass
         fx = -domega * s0 - 2.0 * omega * s1
-        fy = ddphi @ self.a - omega * omega * s0
-        nz = (ddphi @ self.b + (omega * vy - ax) * s0 + domega * np.vecdot(m_phi, phi)
+        fy = ddphi @ self.line_a - omega * omega * s0
+        nz = (ddphi @ self.line_b + (omega * vy - ax) * s0 + domega * np.vecdot(m_phi, phi)
               + 2.0 * omega * np.vecdot(m_phi, dphi))
         return np.array((fx, fy, nz)).T
 
@@ -156,9 +176,9 @@ class _MovingFrameTerms:
         d/ddphi (..., 3, M), d/dddphi (3, M) = :attr:`frame_coupling`).
         """
         _, vy, omega, ax, _, domega = frame_motion.T
-        a = self.a
+        a = self.line_a
         s0, s1 = phi @ a, dphi @ a
-        m_phi, m_dphi = phi @ self.modal_mass, dphi @ self.modal_mass
+        m_phi, m_dphi = phi @ self.line_modal_mass, dphi @ self.line_modal_mass
         d_motion = np.zeros((*np.shape(s0), 3, 6))
         d_motion[..., 0, OMEGA] = -2.0 * s1
         d_motion[..., 0, DOMEGA] = -s0
@@ -182,15 +202,15 @@ class _MovingFrameTerms:
         G = [[0, 0, -a.phi], [0, 0, 0], [-a.phi, 0, phi^T Mphi phi]] and the constant
         C = :attr:`frame_coupling`.
         """
-        s0 = -(phi @ self.a)
-        return np.array(((0.0, 0.0, s0), (0.0, 0.0, 0.0), (s0, 0.0, phi @ self.modal_mass @ phi)))
+        s0 = -(phi @ self.line_a)
+        return np.array(((0.0, 0.0, s0), (0.0, 0.0, 0.0), (s0, 0.0, phi @ self.line_modal_mass @ phi)))
 
     def frame_inertia_batch(self, phi: np.ndarray) -> np.ndarray:
         """:meth:`frame_inertia` at many modal states: phi (m, M) -> G (m, 3, 3)."""
-        s0 = phi @ self.a
+        s0 = phi @ self.line_a
         inertia = np.zeros((len(phi), 3, 3))
         inertia[:, 0, 2] = inertia[:, 2, 0] = -s0
-        inertia[:, 2, 2] = np.vecdot(phi @ self.modal_mass, phi)
+        inertia[:, 2, 2] = np.vecdot(phi @ self.line_modal_mass, phi)
         return inertia
 
     @property
@@ -202,12 +222,12 @@ class _MovingFrameTerms:
                                    dphi: np.ndarray) -> float:
         """dT (J) for the frame velocity (v_x, v_y, omega) in frame N's axes."""
         vx, vy, omega = velocity
-        return float(0.5 * dphi @ self.modal_mass @ dphi + dphi @ (self.a * vy + self.b * omega)
-                     - omega * vx * (self.a @ phi) + 0.5 * omega**2 * (phi @ self.modal_mass @ phi))
+        return float(0.5 * dphi @ self.line_modal_mass @ dphi + dphi @ (self.line_a * vy + self.line_b * omega)
+                     - omega * vx * (self.line_a @ phi) + 0.5 * omega**2 * (phi @ self.line_modal_mass @ phi))
 
     def deformation_potential_energy(self, gravity_local: np.ndarray, phi: np.ndarray) -> float:
         """1/2 phi^T K phi - g_y a^T phi (J), g_y the in-plane gravity along frame N's y axis."""
-        return float(0.5 * phi @ self.stiffness @ phi - gravity_local[1] * (self.a @ phi))
+        return float(0.5 * phi @ self.stiffness @ phi - gravity_local[1] * (self.line_a @ phi))
 
 
 @dataclass(frozen=True)
@@ -223,11 +243,18 @@ class EulerBernoulliBeam(_MovingFrameTerms):
     mass_per_length : float
         rho A, kg/m.
     tip_mass : float
-        m_p, kg (a point mass, no rotary inertia); 0 for a bare beam.
+        m_t, kg: the mass the tip carries (payload, and for a link inside the chain everything
+        beyond it); 0 for a bare beam.
     n_modes : int
         M >= 1, number of assumed modes kept.
     damping_ratio : float
         zeta >= 0 of every mode: D_jj = 2 zeta omega_j Mphi_jj.
+    tip_inertia : float
+        J_t, kg m^2: the rotary inertia the tip carries, about the tip.
+
+    The modes are those of the beam clamped at x = 0 and loaded at its tip by (m_t, J_t); the
+    dynamics of the arm use only the line mass's integrals (``line_*``), since the tip load's
+    own motion is Pinocchio's (the bodies beyond ride the deformed tip).
 
     Attributes (computed once)
     --------------------------
@@ -236,9 +263,15 @@ class EulerBernoulliBeam(_MovingFrameTerms):
     natural_frequencies : (M,) array
         omega_j, rad/s, ascending.
     a, b : (M,) arrays
-        a_j = int rhoA psi_j dx + m_p (kg); b_j = int rhoA x psi_j dx + m_p L (kg m).
+        the loaded beam's a_j = int rhoA psi_j dx + m_t (kg), b_j = int rhoA x psi_j dx
+        + m_t L + J_t psi_j'(L) (kg m).
     modal_mass : (M, M) array
-        Mphi_jk = int rhoA psi_j psi_k dx + m_p (kg); diagonal for these modes.
+        the loaded beam's Mphi_jk = int rhoA psi_j psi_k dx + m_t + J_t psi_j'(L) psi_k'(L)
+        (kg); diagonal for these modes.
+    line_a, line_b, line_modal_mass : (M,), (M,), (M, M)
+        the same integrals of the line mass alone.
+    tip_slopes : (M,) array
+        psi_j'(L) (1/m); psi_j(L) = 1.
     stiffness : (M, M) array
         K = diag(omega_j^2 Mphi_jj) = EI int psi_j'' psi_k'' dx, N/m.
     damping : (M, M) array
@@ -251,6 +284,7 @@ class EulerBernoulliBeam(_MovingFrameTerms):
     tip_mass: float = 0.0
     n_modes: int = 2
     damping_ratio: float = 0.0
+    tip_inertia: float = 0.0
 
     eigenvalues: np.ndarray = field(init=False, repr=False)
     natural_frequencies: np.ndarray = field(init=False, repr=False)
@@ -259,10 +293,12 @@ class EulerBernoulliBeam(_MovingFrameTerms):
     modal_mass: np.ndarray = field(init=False, repr=False)
     stiffness: np.ndarray = field(init=False, repr=False)
     damping: np.ndarray = field(init=False, repr=False)
-    _sigma: np.ndarray = field(init=False, repr=False)
-    _c_growing: np.ndarray = field(init=False, repr=False)
+    line_a: np.ndarray = field(init=False, repr=False)
+    line_b: np.ndarray = field(init=False, repr=False)
+    line_modal_mass: np.ndarray = field(init=False, repr=False)
+    tip_slopes: np.ndarray = field(init=False, repr=False)
+    _coefficients: tuple = field(init=False, repr=False)
     _scale: np.ndarray = field(init=False, repr=False)
-    _inverse_terms: tuple = field(init=False, repr=False)
     _frame_coupling: np.ndarray = field(init=False, repr=False)
 
     @classmethod
@@ -276,6 +312,7 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         tip_mass: float = 0.0,
         n_modes: int = 2,
         damping_ratio: float = 0.0,
+        tip_inertia: float = 0.0,
     ) -> EulerBernoulliBeam:
         """Beam of rectangular section; ``thickness`` is the in-plane (bending) size, all SI."""
         for name, value in (("youngs_modulus", youngs_modulus), ("density", density),
@@ -288,6 +325,7 @@ class EulerBernoulliBeam(_MovingFrameTerms):
             tip_mass=tip_mass,
             n_modes=n_modes,
             damping_ratio=damping_ratio,
+            tip_inertia=tip_inertia,
         )
 
     def __post_init__(self) -> None:
@@ -296,6 +334,9 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         _require_positive("mass_per_length (rho*A)", self.mass_per_length)
         if not (_is_number(self.tip_mass) and np.isfinite(self.tip_mass) and self.tip_mass >= 0.0):
             raise ModelError(f"tip_mass must be >= 0 kg, got {self.tip_mass!r}")
+        if not (_is_number(self.tip_inertia) and np.isfinite(self.tip_inertia)
+                and self.tip_inertia >= 0.0):
+            raise ModelError(f"tip_inertia must be >= 0 kg m^2, got {self.tip_inertia!r}")
         if isinstance(self.n_modes, bool) or not isinstance(self.n_modes, (int, np.integer)) \
                 or self.n_modes < 1:
             raise ModelError(f"n_modes must be an integer >= 1, got {self.n_modes!r}")
@@ -306,41 +347,37 @@ class EulerBernoulliBeam(_MovingFrameTerms):
             raise ModelError(f"damping_ratio must be >= 0, got {self.damping_ratio!r}")
 
         set_ = object.__setattr__  # frozen dataclass: the derived constants are set once, here
-        mu = self.tip_mass / (self.mass_per_length * self.length)
-        s = _eigenvalues(mu, int(self.n_modes))
+        line_mass = self.mass_per_length * self.length
+        mu, j = self.tip_mass / line_mass, self.tip_inertia / (line_mass * self.length**2)
+        s = _eigenvalues(mu, int(self.n_modes), j)
         if len(s) < self.n_modes:
             raise ModelError(f"found only {len(s)} of {self.n_modes} beam eigenvalues")
         set_(self, "eigenvalues", s)
         set_(self, "natural_frequencies",
              (s / self.length) ** 2 * math.sqrt(self.flexural_rigidity / self.mass_per_length))
-
-        # psi(xi) ~ cosh xi - cos xi - sigma (sinh xi - sin xi), xi = beta x, written with
-        # decaying exponentials only so that high modes keep full precision.
-        em, e2m = np.exp(-s), np.exp(-2.0 * s)
-        denominator = 0.5 * (1.0 - e2m) + em * np.sin(s)        # e^-s (sinh s + sin s)
-        sigma = (0.5 * (1.0 + e2m) + em * np.cos(s)) / denominator
-        c_growing = (-em + np.sin(s) - np.cos(s)) / denominator  # e^s (1 - sigma)
-        set_(self, "_sigma", sigma)
-        set_(self, "_c_growing", c_growing)
+        set_(self, "_coefficients", _shape_coefficients(s, mu, j))
         set_(self, "_scale", np.ones_like(s))
         set_(self, "_scale", 1.0 / self.mode_shapes(np.array([self.length]))[:, 0])
+        set_(self, "tip_slopes", self.mode_shapes(np.array([self.length]), 1)[:, 0])
 
         x, weights = self.quadrature()
         psi = self.mode_shapes(x)
-        rho_a, m_p, length = self.mass_per_length, self.tip_mass, self.length
-        set_(self, "a", rho_a * psi @ weights + m_p)
-        set_(self, "b", rho_a * psi @ (weights * x) + m_p * length)
-        modal_mass = rho_a * (psi * weights) @ psi.T + m_p
-        set_(self, "modal_mass", 0.5 * (modal_mass + modal_mass.T))
+        rho_a, m_t, j_t, length = (self.mass_per_length, self.tip_mass, self.tip_inertia,
+                                   self.length)
+        set_(self, "line_a", rho_a * psi @ weights)
+        set_(self, "line_b", rho_a * psi @ (weights * x))
+        line_modal_mass = rho_a * (psi * weights) @ psi.T
+        set_(self, "line_modal_mass", 0.5 * (line_modal_mass + line_modal_mass.T))
+        slopes = self.tip_slopes
+        set_(self, "a", self.line_a + m_t)
+        set_(self, "b", self.line_b + m_t * length + j_t * slopes)
+        set_(self, "modal_mass", self.line_modal_mass + m_t + j_t * np.outer(slopes, slopes))
         m_diag = np.diag(self.modal_mass)
         set_(self, "stiffness", np.diag(self.natural_frequencies**2 * m_diag))
         set_(self, "damping", np.diag(2.0 * self.damping_ratio * self.natural_frequencies * m_diag))
-        m_inv = np.linalg.inv(self.modal_mass)
-        set_(self, "_inverse_terms", (m_inv @ self.a, m_inv @ self.b,
-                                      (m_inv @ self.stiffness).T, (m_inv @ self.damping).T))
-        set_(self, "_frame_coupling", np.stack([np.zeros_like(self.a), self.a, self.b]))
+        set_(self, "_frame_coupling", np.stack([np.zeros_like(self.a), self.line_a, self.line_b]))
         for name in ("_frame_coupling", "eigenvalues", "natural_frequencies", "a", "b", "modal_mass",
-                     "stiffness", "damping"):
+                     "stiffness", "damping", "line_a", "line_b", "line_modal_mass", "tip_slopes"):
             getattr(self, name).setflags(write=False)
 
     # ------------------------------------------------------------------ shapes
@@ -350,11 +387,11 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         beta = self.eigenvalues[:, None] / self.length
         xi = beta * x[None, :]
         s = self.eigenvalues[:, None]
+        growing, decaying, c1, c2 = (c[:, None] for c in self._coefficients)
         k = derivative
         shift = k * np.pi / 2.0
-        value = (0.5 * self._c_growing[:, None] * np.exp(xi - s)
-                 + 0.5 * (1.0 + self._sigma[:, None]) * (-1.0) ** k * np.exp(-xi)
-                 - np.cos(xi + shift) + self._sigma[:, None] * np.sin(xi + shift))
+        value = (0.5 * growing * np.exp(xi - s) + 0.5 * decaying * (-1.0) ** k * np.exp(-xi)
+                 - c1 * np.cos(xi + shift) - c2 * np.sin(xi + shift))
         return self._scale[:, None] * beta**k * value
 
     def quadrature(self) -> tuple[np.ndarray, np.ndarray]:
@@ -371,7 +408,7 @@ class EulerBernoulliBeam(_MovingFrameTerms):
 
     @property
     def mass_ratio(self) -> float:
-        """mu = m_p / (rho A L)."""
+        """mu = m_t / (rho A L)."""
         return self.tip_mass / self.mass
 
     def deflection(self, x: np.ndarray, phi: np.ndarray) -> np.ndarray:

@@ -48,7 +48,8 @@ __all__ = [
     "ArmParameters",
     "FlexibleLinkDescription",
     "LinkParameters",
-    "read_flexible_link",
+    "PinflexDescription",
+    "read_pinflex",
     "write_urdf",
 ]
 
@@ -74,9 +75,19 @@ class LinkParameters:
     density: float
     hub_mass: float
     hub_inertia: float
+    #: rho A (kg/m) when given directly; otherwise density * width * thickness
+    mass_per_length: float | None = None
+    #: a flexible link (its beam data: the arm's [flexible] defaults unless given here)
+    flexible: bool = False
+    youngs_modulus: float | None = None
+    flexural_rigidity: float | None = None
+    modes: int | None = None
+    damping_ratio: float | None = None
 
     @property
     def mass(self) -> float:
+        if self.mass_per_length is not None:
+            return self.mass_per_length * self.length
         return self.density * self.length * self.width * self.thickness
 
     def bar_inertia(self) -> np.ndarray:
@@ -87,7 +98,7 @@ class LinkParameters:
 
 @dataclass(frozen=True)
 class ArmParameters:
-    """A planar arm of N links about +z whose last link is a flexible beam.
+    """A planar arm of N links about +z, its last link and any others flexible beams.
 
     TOML keys (all SI; unknown keys are refused)::
 
@@ -100,14 +111,17 @@ class ArmParameters:
         length = 0.3
         width = 0.01                     # out of plane
         thickness = 0.015                # in plane
-        density = 2710.0
+        density = 2710.0                 # or mass_per_length (kg/m) instead
         # hub_mass, hub_inertia          # optional per-link override of [hub]
-        [flexible]                       # the last link's beam data
-        youngs_modulus = 71e9
+        # flexible = true                # a flexible link (the last one is, unless some say so)
+        # youngs_modulus or flexural_rigidity (N m^2), modes, damping_ratio: per-link overrides
+        [flexible]                       # the flexible links' defaults
+        youngs_modulus = 71e9            # or flexural_rigidity
         modes = 2
         damping_ratio = 0.0
         [payload]
-        mass = 0.25                      # point mass at the flexible link's tip
+        mass = 0.25                      # at the last link's tip
+        inertia = 0.0                    # optional, kg m^2 about the tip's z axis
         [limits]                         # optional, written as URDF <limit effort velocity>
         effort = 0.06                    # N m
         velocity = 0.5                   # rad/s
@@ -119,7 +133,7 @@ class ArmParameters:
 
     name: str
     links: tuple[LinkParameters, ...]
-    youngs_modulus: float
+    youngs_modulus: float | None = None
     modes: int = 2
     damping_ratio: float = 0.0
     payload_mass: float = 0.0
@@ -127,6 +141,8 @@ class ArmParameters:
     effort_limit: float | None = None
     velocity_limit: float | None = None
     link_names: tuple[str, ...] = field(default=())
+    flexural_rigidity: float | None = None
+    payload_inertia: float = 0.0
 
     def __post_init__(self) -> None:
         if len(self.links) < 1:
@@ -136,8 +152,11 @@ class ArmParameters:
                 _positive(f"link {i} {key}", getattr(link, key))
             for key in ("hub_mass", "hub_inertia"):
                 _non_negative(f"link {i} {key}", getattr(link, key))
-        _positive("flexible youngs_modulus", self.youngs_modulus)
+            for key in ("mass_per_length", "youngs_modulus", "flexural_rigidity"):
+                if getattr(link, key) is not None:
+                    _positive(f"link {i} {key}", getattr(link, key))
         _non_negative("payload mass", self.payload_mass)
+        _non_negative("payload inertia", self.payload_inertia)
         for key in ("effort_limit", "velocity_limit"):
             if getattr(self, key) is not None:
                 _positive(f"limits {key}", getattr(self, key))
@@ -147,19 +166,51 @@ class ArmParameters:
         if not self.link_names:
             object.__setattr__(self, "link_names",
                                tuple(f"link{i}" for i in range(1, len(self.links) + 1)))
-        # The beam validates modes and damping with the same messages the URDF loader gives.
-        self.beam()
+        if self.flexible_indices[-1] != len(self.links) - 1:
+            raise ModelError("the last link must be flexible (it carries the tip)")
+        # The beams validate modes and damping with the same messages the URDF loader gives.
+        for i in self.flexible_indices:
+            self.link_beam(i)
+
+    @property
+    def flexible_indices(self) -> tuple[int, ...]:
+        """The flexible links (0-based): those marked so, or the last one."""
+        marked = tuple(i for i, link in enumerate(self.links) if link.flexible)
+        return marked or (len(self.links) - 1,)
 
     @property
     def flexible_link(self) -> LinkParameters:
         return self.links[-1]
 
+    def section(self, i: int) -> tuple[float, float]:
+        """(EI N m^2, rho A kg/m) of flexible link i (0-based)."""
+        link = self.links[i]
+        rigidity = link.flexural_rigidity
+        if rigidity is None:
+            modulus = link.youngs_modulus or self.youngs_modulus
+            if modulus is None and self.flexural_rigidity is not None:
+                rigidity = self.flexural_rigidity
+            elif modulus is None:
+                raise ModelError(f"flexible link {i + 1} has neither youngs_modulus nor "
+                                 "flexural_rigidity (per link or in [flexible])")
+            else:
+                _positive("flexible youngs_modulus", modulus)
+                rigidity = modulus * link.width * link.thickness**3 / 12.0
+        return rigidity, link.mass / link.length
+
+    def link_beam(self, i: int, tip_mass: float = 0.0, tip_inertia: float = 0.0
+                  ) -> EulerBernoulliBeam:
+        """Flexible link i's beam (0-based) with the given tip load."""
+        link = self.links[i]
+        rigidity, mass_per_length = self.section(i)
+        return EulerBernoulliBeam(
+            link.length, rigidity, mass_per_length, tip_mass=tip_mass, tip_inertia=tip_inertia,
+            n_modes=self.modes if link.modes is None else link.modes,
+            damping_ratio=self.damping_ratio if link.damping_ratio is None else link.damping_ratio)
+
     def beam(self) -> EulerBernoulliBeam:
-        """The flexible link's beam, payload at its tip."""
-        last = self.flexible_link
-        return EulerBernoulliBeam.from_section(
-            last.length, self.youngs_modulus, last.density, last.width, last.thickness,
-            tip_mass=self.payload_mass, n_modes=self.modes, damping_ratio=self.damping_ratio)
+        """The last link's beam, the payload at its tip."""
+        return self.link_beam(len(self.links) - 1, self.payload_mass, self.payload_inertia)
 
     @classmethod
     def from_toml(cls, path: str | Path) -> ArmParameters:
@@ -179,30 +230,21 @@ class ArmParameters:
                     source)
         hub = table.get("hub", {})
         _known_keys(hub, {"mass", "inertia"}, f"{source} [hub]")
-        hub_mass = _number(hub, "mass", f"{source} [hub]", 0.0)
-        hub_inertia = _number(hub, "inertia", f"{source} [hub]", 0.0)
+        defaults = (_number(hub, "mass", f"{source} [hub]", 0.0),
+                    _number(hub, "inertia", f"{source} [hub]", 0.0))
         links_table = table.get("link")
         if not isinstance(links_table, list) or not links_table:
             raise ModelError(f"{source}: no [[link]] tables")
-        links = []
-        for i, entry in enumerate(links_table, start=1):
-            where = f"{source} [[link]] {i}"
-            _known_keys(entry, {"length", "width", "thickness", "density", "hub_mass",
-                                "hub_inertia"}, where)
-            links.append(LinkParameters(
-                length=_number(entry, "length", where),
-                width=_number(entry, "width", where),
-                thickness=_number(entry, "thickness", where),
-                density=_number(entry, "density", where),
-                hub_mass=_number(entry, "hub_mass", where, hub_mass),
-                hub_inertia=_number(entry, "hub_inertia", where, hub_inertia),
-            ))
+        links = tuple(_link_from_dict(entry, f"{source} [[link]] {i}", defaults)
+                      for i, entry in enumerate(links_table, start=1))
         flexible = table.get("flexible")
         if not isinstance(flexible, dict):
             raise ModelError(f"{source}: no [flexible] table (youngs_modulus, modes, damping_ratio)")
-        _known_keys(flexible, {"youngs_modulus", "modes", "damping_ratio"}, f"{source} [flexible]")
+        where = f"{source} [flexible]"
+        _known_keys(flexible, {"youngs_modulus", "flexural_rigidity", "modes", "damping_ratio"},
+                    where)
         payload = table.get("payload", {})
-        _known_keys(payload, {"mass"}, f"{source} [payload]")
+        _known_keys(payload, {"mass", "inertia"}, f"{source} [payload]")
         limits = table.get("limits", {})
         _known_keys(limits, {"effort", "velocity"}, f"{source} [limits]")
         limit_values = {}
@@ -216,20 +258,57 @@ class ArmParameters:
                         and math.isfinite(g) for g in gravity)):
             raise ModelError(f"{source}: gravity must be a list of 3 finite numbers, "
                              f"got {gravity!r}")
-        modes = flexible.get("modes", 2)
-        if not isinstance(modes, int) or isinstance(modes, bool):
-            raise ModelError(f"{source} [flexible]: modes must be an integer, got {modes!r}")
         return cls(
             name=str(table.get("name", "arm")),
-            links=tuple(links),
-            youngs_modulus=_number(flexible, "youngs_modulus", f"{source} [flexible]"),
-            modes=modes,
-            damping_ratio=_number(flexible, "damping_ratio", f"{source} [flexible]", 0.0),
+            links=links,
+            youngs_modulus=_optional_number(flexible, "youngs_modulus", where),
+            flexural_rigidity=_optional_number(flexible, "flexural_rigidity", where),
+            modes=_integer(flexible, "modes", where, 2),
+            damping_ratio=_number(flexible, "damping_ratio", where, 0.0),
             payload_mass=_number(payload, "mass", f"{source} [payload]", 0.0),
+            payload_inertia=_number(payload, "inertia", f"{source} [payload]", 0.0),
             gravity=tuple(float(g) for g in gravity),
             effort_limit=limit_values.get("effort"),
             velocity_limit=limit_values.get("velocity"),
         )
+
+
+_LINK_KEYS = {"length", "width", "thickness", "density", "hub_mass", "hub_inertia",
+              "mass_per_length", "flexible", "youngs_modulus", "flexural_rigidity", "modes",
+              "damping_ratio"}
+
+
+def _link_from_dict(entry: dict, where: str, hub: tuple[float, float]) -> LinkParameters:
+    """One [[link]] table; ``hub`` the [hub] defaults (mass, inertia)."""
+    _known_keys(entry, _LINK_KEYS, where)
+    flexible = entry.get("flexible", False)
+    if not isinstance(flexible, bool):
+        raise ModelError(f"{where}: 'flexible' must be true or false, got {flexible!r}")
+    return LinkParameters(
+        length=_number(entry, "length", where),
+        width=_number(entry, "width", where),
+        thickness=_number(entry, "thickness", where),
+        density=_number(entry, "density", where, 1.0 if "mass_per_length" in entry else None),
+        hub_mass=_number(entry, "hub_mass", where, hub[0]),
+        hub_inertia=_number(entry, "hub_inertia", where, hub[1]),
+        mass_per_length=_optional_number(entry, "mass_per_length", where),
+        flexible=flexible,
+        youngs_modulus=_optional_number(entry, "youngs_modulus", where),
+        flexural_rigidity=_optional_number(entry, "flexural_rigidity", where),
+        modes=_integer(entry, "modes", where, None),
+        damping_ratio=_optional_number(entry, "damping_ratio", where),
+    )
+
+
+def _optional_number(table: dict, key: str, where: str) -> float | None:
+    return _number(table, key, where) if key in table else None
+
+
+def _integer(table: dict, key: str, where: str, default: int | None) -> int | None:
+    value = table.get(key, default)
+    if value is not None and (not isinstance(value, int) or isinstance(value, bool)):
+        raise ModelError(f"{where}: {key} must be an integer, got {value!r}")
+    return value
 
 
 # ---------------------------------------------------------------------------------------------
@@ -280,9 +359,8 @@ def build_urdf(params: ArmParameters) -> yourdfpy.URDF:
                             velocity=params.velocity_limit or 0.0,
                             lower=-2.0 * math.pi, upper=2.0 * math.pi) if limited else None)
     joint_type = "revolute" if limited else "continuous"
-    n = len(params.links)
     for i, (link, name) in enumerate(zip(params.links, params.link_names), start=1):
-        flexible = i == n
+        flexible = i - 1 in params.flexible_indices
         joints.append(yourdfpy.Joint(
             name=f"joint{i}", type=joint_type, parent=parent, child=name,
             origin=_origin(offset), axis=np.array([0.0, 0.0, 1.0]), limit=limit))
@@ -314,7 +392,7 @@ def build_urdf(params: ArmParameters) -> yourdfpy.URDF:
     links.append(yourdfpy.Link(
         name="payload",
         inertial=yourdfpy.Inertial(origin=_origin(), mass=params.payload_mass,
-                                   inertia=np.zeros((3, 3))),
+                                   inertia=np.diag([0.5, 0.5, 1.0]) * params.payload_inertia),
         visuals=[yourdfpy.Visual(
             name="payload_mass", origin=_origin(),
             geometry=yourdfpy.Geometry(sphere=yourdfpy.Sphere(radius=0.025)),
@@ -326,16 +404,26 @@ def build_urdf(params: ArmParameters) -> yourdfpy.URDF:
 
 
 def pinflex_element(params: ArmParameters) -> etree._Element:
-    """The ``<pinflex>`` extension element for ``params``."""
-    last = params.flexible_link
+    """The ``<pinflex>`` extension element for ``params``: one ``<flexible_link>`` per flexible
+    link, its section as (E, density, width, thickness) or, where the table gives EI or rho A
+    directly, as (EI, rho A)."""
     root = etree.Element("pinflex", version="1")
-    flexible = etree.SubElement(root, "flexible_link", link=params.link_names[-1],
-                                length=repr(last.length), modes=str(params.modes),
-                                damping_ratio=repr(params.damping_ratio))
-    etree.SubElement(flexible, "section", youngs_modulus=repr(params.youngs_modulus),
-                     density=repr(last.density), width=repr(last.width),
-                     thickness=repr(last.thickness))
-    etree.SubElement(flexible, "payload", link="payload")
+    last = len(params.links) - 1
+    for i in params.flexible_indices:
+        link, beam = params.links[i], params.link_beam(i)
+        flexible = etree.SubElement(root, "flexible_link", link=params.link_names[i],
+                                    length=repr(link.length), modes=str(beam.n_modes),
+                                    damping_ratio=repr(beam.damping_ratio))
+        modulus = link.youngs_modulus or params.youngs_modulus
+        if link.flexural_rigidity is None and link.mass_per_length is None and modulus:
+            etree.SubElement(flexible, "section", youngs_modulus=repr(modulus),
+                             density=repr(link.density), width=repr(link.width),
+                             thickness=repr(link.thickness))
+        else:
+            etree.SubElement(flexible, "section", flexural_rigidity=repr(beam.flexural_rigidity),
+                             mass_per_length=repr(beam.mass_per_length))
+        if i == last:
+            etree.SubElement(flexible, "payload", link="payload")
     etree.SubElement(root, "gravity", xyz=" ".join(repr(g) for g in params.gravity))
     return root
 
@@ -370,7 +458,12 @@ def write_urdf(params: ArmParameters, path: str | Path) -> Path:
 
 @dataclass(frozen=True)
 class FlexibleLinkDescription:
-    """What the ``<pinflex>`` element of a URDF says, checked against the URDF's own links."""
+    """One ``<flexible_link>`` of the ``<pinflex>`` element, checked against the URDF's links.
+
+    ``tip_load`` (mass kg, rotary inertia about the tip kg m^2): the load its modes are computed
+    for, when the element gives one (``<tip_load mass= inertia=/>``); otherwise None, and the arm
+    takes what the link carries in the stretched pose (docs/model.md, section 2).
+    """
 
     link: str
     length: float
@@ -378,17 +471,29 @@ class FlexibleLinkDescription:
     mass_per_length: float
     n_modes: int
     damping_ratio: float
-    payload_link: str | None
-    payload_mass: float
-    gravity: tuple[float, float, float]
+    payload_link: str | None = None
+    payload_mass: float = 0.0
+    tip_load: tuple[float, float] | None = None
 
-    def beam(self, n_modes: int | None = None, damping_ratio: float | None = None
-             ) -> EulerBernoulliBeam:
+    def beam(self, n_modes: int | None = None, damping_ratio: float | None = None,
+             tip_mass: float = 0.0, tip_inertia: float = 0.0) -> EulerBernoulliBeam:
+        """The link's beam, its modes loaded by ``tip_load`` if given, else by (``tip_mass``,
+        ``tip_inertia``)."""
+        if self.tip_load is not None:
+            tip_mass, tip_inertia = self.tip_load
         return EulerBernoulliBeam(
             length=self.length, flexural_rigidity=self.flexural_rigidity,
-            mass_per_length=self.mass_per_length, tip_mass=self.payload_mass,
+            mass_per_length=self.mass_per_length, tip_mass=tip_mass, tip_inertia=tip_inertia,
             n_modes=self.n_modes if n_modes is None else n_modes,
             damping_ratio=self.damping_ratio if damping_ratio is None else damping_ratio)
+
+
+@dataclass(frozen=True)
+class PinflexDescription:
+    """The ``<pinflex>`` element: the flexible links in the file's order, and gravity."""
+
+    links: tuple[FlexibleLinkDescription, ...]
+    gravity: tuple[float, float, float]
 
 
 def parse_urdf_file(path: str | Path) -> etree._ElementTree:
@@ -409,17 +514,33 @@ def parse_urdf_file(path: str | Path) -> etree._ElementTree:
     return tree
 
 
-def read_flexible_link(root: etree._Element, source: str = "URDF") -> FlexibleLinkDescription:
-    """Read and check the ``<pinflex>`` element of a parsed URDF ``<robot>``."""
+def read_pinflex(root: etree._Element, source: str = "URDF") -> PinflexDescription:
+    """Read and check the ``<pinflex>`` element of a parsed URDF ``<robot>``: one or more
+    ``<flexible_link>`` elements, each naming a different link, and an optional gravity."""
     extension = root.find("pinflex")
     if extension is None:
         raise ModelError(f"{source} has no <pinflex> element, so no link is marked flexible "
                          "(see pinflex.model.description for its format)")
-    flexible = extension.find("flexible_link")
-    if flexible is None:
+    elements = extension.findall("flexible_link")
+    if not elements:
         raise ModelError(f"{source}: <pinflex> has no <flexible_link> element")
+    links = tuple(_read_flexible_link(root, element, source) for element in elements)
+    names = [link.link for link in links]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ModelError(f"{source}: <pinflex> names link(s) {', '.join(twice)} flexible twice")
+    gravity = DEFAULT_GRAVITY
+    gravity_element = extension.find("gravity")
+    if gravity_element is not None:
+        gravity = _vector_attribute(gravity_element, "xyz", f"{source} <pinflex> <gravity>", 3)
+    return PinflexDescription(links, gravity)
+
+
+def _read_flexible_link(root: etree._Element, flexible: etree._Element,
+                        source: str) -> FlexibleLinkDescription:
     where = f"{source} <flexible_link>"
     name = _attribute(flexible, "link", where)
+    where = f"{source} <flexible_link link={name!r}>"
     links = {link.get("name"): link for link in root.findall("link")}
     if name not in links:
         raise ModelError(f"{source}: flexible link '{name}' is not a link of the URDF "
@@ -434,7 +555,29 @@ def read_flexible_link(root: etree._Element, source: str = "URDF") -> FlexibleLi
     damping_ratio = _float_attribute(flexible, "damping_ratio", where, default=0.0)
     if damping_ratio < 0.0:
         raise ModelError(f"{where}: damping_ratio must be >= 0, got {damping_ratio:g}")
+    flexural_rigidity, mass_per_length = _read_section(flexible, where)
+    _check_beam_inertial(links[name], name, length, mass_per_length, source)
 
+    payload_link, payload_mass = None, 0.0
+    payload = flexible.find("payload")
+    if payload is not None:
+        payload_link = _attribute(payload, "link", f"{where} <payload>")
+        payload_mass = _check_payload(root, links, name, payload_link, length, source)
+    tip_load = None
+    load = flexible.find("tip_load")
+    if load is not None:
+        tip_load = tuple(_float_attribute(load, key, f"{where} <tip_load>")
+                         for key in ("mass", "inertia"))
+        for key, value in zip(("mass", "inertia"), tip_load):
+            _non_negative(f"{where} <tip_load> {key}", value)
+    return FlexibleLinkDescription(
+        link=name, length=length, flexural_rigidity=flexural_rigidity,
+        mass_per_length=mass_per_length, n_modes=n_modes, damping_ratio=damping_ratio,
+        payload_link=payload_link, payload_mass=payload_mass, tip_load=tip_load)
+
+
+def _read_section(flexible: etree._Element, where: str) -> tuple[float, float]:
+    """(EI N m^2, rho A kg/m) from ``<section>``: given so, or from E, density and the sizes."""
     section = flexible.find("section")
     if section is None:
         raise ModelError(f"{where} has no <section> element")
@@ -450,24 +593,7 @@ def read_flexible_link(root: etree._Element, source: str = "URDF") -> FlexibleLi
         mass_per_length = values["density"] * values["width"] * values["thickness"]
     _positive(f"{where} flexural rigidity (EI)", flexural_rigidity)
     _positive(f"{where} mass per length (rho*A)", mass_per_length)
-
-    _check_beam_inertial(links[name], name, length, mass_per_length, source)
-
-    payload_link, payload_mass = None, 0.0
-    payload = flexible.find("payload")
-    if payload is not None:
-        payload_link = _attribute(payload, "link", f"{where} <payload>")
-        payload_mass = _check_payload(root, links, name, payload_link, length, source)
-
-    gravity = DEFAULT_GRAVITY
-    gravity_element = extension.find("gravity")
-    if gravity_element is not None:
-        gravity = _vector_attribute(gravity_element, "xyz", f"{source} <pinflex> <gravity>", 3)
-
-    return FlexibleLinkDescription(
-        link=name, length=length, flexural_rigidity=flexural_rigidity,
-        mass_per_length=mass_per_length, n_modes=n_modes, damping_ratio=damping_ratio,
-        payload_link=payload_link, payload_mass=payload_mass, gravity=gravity)
+    return flexural_rigidity, mass_per_length
 
 
 def _check_beam_inertial(link: etree._Element, name: str, length: float, mass_per_length: float,
@@ -507,15 +633,9 @@ def _check_payload(root: etree._Element, links: dict, flexible: str, payload: st
     mass = _inertial_mass(inertial, where)
     if mass < 0.0:
         raise ModelError(f"{where} has negative mass {mass:g}")
-    if inertial is not None:
-        com = _origin_xyz(inertial)
-        inertia = inertial.find("inertia")
-        rotary = 0.0 if inertia is None else max(
-            abs(_float_attribute(inertia, key, f"{where} <inertia>", default=0.0))
-            for key in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))
-        if np.linalg.norm(com[:2]) > 1e-12 or rotary > 0.0:
-            raise ModelError(f"{where} must be a point mass at its link origin (no offset, zero "
-                             "inertia): the mode shapes assume one")
+    if inertial is not None and np.linalg.norm(_origin_xyz(inertial)[:2]) > 1e-12:
+        raise ModelError(f"{where} must have its centre of mass at its link origin (the "
+                         "beam's tip): the mode shapes load the tip there")
     return mass
 
 

@@ -34,9 +34,15 @@ class DirectSolution(TrajectoryMeasures):
     diagnostics: dict = field(default_factory=dict)
 
     @property
-    def delta(self) -> np.ndarray:
+    def deflections(self) -> np.ndarray:
+        """Each flexible link's tip deflection (P, F), m."""
         arm = self.problem.arm
-        return self.x[:, arm.n_joints:arm.nq].sum(axis=1)
+        return self.x[:, arm.n_joints:arm.nq] @ arm.deflection_matrix.T
+
+    @property
+    def delta(self) -> np.ndarray:
+        """The last flexible link's tip deflection (P,), m."""
+        return self.deflections[:, -1]
 
     def summary(self) -> str:
         d = self.diagnostics

@@ -22,8 +22,8 @@ class TrajectoryMeasures:
 
     @property
     def max_deflection(self) -> float:
-        """max |delta| (m)."""
-        return float(np.max(np.abs(self.delta)))
+        """max |delta_f| over the flexible links (m)."""
+        return float(np.max(np.abs(self.deflections)))
 
     @property
     def max_speed(self) -> np.ndarray:

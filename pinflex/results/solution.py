@@ -75,7 +75,9 @@ class Solution(TrajectoryMeasures):
             self.hamiltonian = canonical.hamiltonian_at(self.x, u, self.costate, self.t)
         self.u = u
         _, self.tau = arm.acceleration_control_batch(self.x, u, canonical.data)
-        self.delta = self.x[:, nj:arm.nq].sum(axis=1)
+        #: each flexible link's tip deflection (n_t, F); delta the last link's (n_t,)
+        self.deflections = self.x[:, nj:arm.nq] @ arm.deflection_matrix.T
+        self.delta = self.deflections[:, -1]
         data = canonical.data
         self.elastic_tip = arm.elastic_tip_batch(self.x[:, :arm.nq], data)[0]
         still = np.zeros_like(self.theta)

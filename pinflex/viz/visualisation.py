@@ -288,10 +288,12 @@ def _placements(arm: FlexibleArm, theta: np.ndarray) -> tuple[np.ndarray, np.nda
     model, data = arm.model, arm.create_data().pin
     joints = np.empty((len(theta), arm.n_joints, 4, 4))
     beam = np.empty((len(theta), 4, 4))
-    for k, angles in enumerate(theta):
-        pin.forwardKinematics(model, data, angles)
-        for j in range(arm.n_joints):
-            joints[k, j] = data.oMi[j + 1].homogeneous
+    rigid = np.zeros((len(theta), arm.nq))
+    rigid[:, :arm.n_joints] = theta
+    for k, configuration in enumerate(rigid @ arm.coordinate_map.T):
+        pin.forwardKinematics(model, data, configuration)
+        for j, joint in enumerate(arm.pin_joints):
+            joints[k, j] = data.oMi[joint].homogeneous
         beam[k] = pin.updateFramePlacement(model, data, arm.flexible_frame).homogeneous
     return joints, beam
 

@@ -1,4 +1,4 @@
-"""The tip deflection squared, delta^2 = (sum_j phi_j)^2 (m^2)."""
+"""The tip deflections squared, sum_f delta_f^2, delta_f = sum_j phi_fj (m^2)."""
 
 from __future__ import annotations
 
@@ -11,15 +11,17 @@ __all__ = ["TipDeflection"]
 
 
 class TipDeflection(CostTerm):
-    """l = delta^2 with delta = sum_j phi_j, the elastic tip's offset from the rigid one at
-    right angles to the last link (mode shapes are 1 at the tip; docs/model.md, section 1)."""
+    """l = sum_f delta_f^2, delta = D phi the flexible links' tip deflections (each at right
+    angles to its link; mode shapes are 1 at the tip; docs/model.md, section 1). With one
+    flexible link, the paper's delta^2, delta = sum_j phi_j."""
 
     def calc(self, points: Evaluation) -> np.ndarray:
-        return points.phi.sum(axis=1) ** 2
+        delta = points.phi @ points.arm.deflection_matrix.T
+        return np.sum(delta**2, axis=1)
 
     def calc_diff(self, points: Evaluation) -> TermDerivatives:
-        delta = points.phi.sum(axis=1)
         arm = points.arm
+        delta = points.phi @ arm.deflection_matrix.T                   # (m, F)
         state = np.zeros_like(points.x)
-        state[:, arm.n_joints:arm.nq] = 2.0 * delta[:, None]
-        return TermDerivatives(delta**2, state)
+        state[:, arm.n_joints:arm.nq] = 2.0 * delta @ arm.deflection_matrix
+        return TermDerivatives(np.sum(delta**2, axis=1), state)

@@ -1,0 +1,217 @@
+"""Loading an arm: a URDF with its ``<pinflex>`` element, checked, into a :class:`FlexibleArm`.
+
+The URDF's rigid chain is checked (a planar serial chain of revolute joints about parallel axes,
+its last link flexible), extended by each flexible link's tip joints (:mod:`pinflex.model.chain`)
+and built by Pinocchio; each beam's modes are those of the link clamped at its joint and loaded at
+its tip by what it carries in the stretched pose, unless ``<tip_load>`` says otherwise.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from lxml import etree
+
+from ..errors import InputError, ModelError
+from .arm import _UNBOUNDED, FlexibleArm, FlexibleLink
+from .beam import MAX_MODES, modes_beyond_precision
+from .chain import DEFLECTION, TIP_BODY, deforming_chain, tip_load
+from .checks import count, non_negative
+from .description import FlexibleLinkDescription, parse_urdf_file, read_pinflex
+from .urdf_checks import check_rigid_part
+
+__all__ = ["load_arm"]
+
+_REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
+_PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
+
+
+def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = None,
+             damping_ratio: float | None = None,
+             gravity: tuple[float, float, float] | None = None) -> FlexibleArm:
+    """The arm of the URDF at ``path`` (see :meth:`FlexibleArm.from_urdf`)."""
+    if not isinstance(path, str | os.PathLike):
+        raise InputError(f"path must be a file path, got {path!r}")
+    n_modes = _per_link(n_modes, _modes)
+    damping_ratio = _per_link(damping_ratio, lambda v: non_negative(v, "damping_ratio"))
+    if gravity is not None:
+        gravity = _gravity(gravity)
+    path = Path(path)
+    source = str(path)
+    root = parse_urdf_file(path).getroot()
+    description = read_pinflex(root, source=source)
+    check_rigid_part(root, source)
+    _continuous_as_revolute(root)
+    g = pin.Motion(np.asarray(gravity if gravity is not None else description.gravity,
+                              dtype=float), np.zeros(3))
+    rigid = _build(root, path)
+    rigid.gravity = g
+    links = _check_planar_chain(rigid, description.links, source)
+    model = _build(deforming_chain(root, [(d.link, d.length) for d in links], source), path)
+    model.gravity = g
+    joint_ids = [model.getJointId(name) for name in list(rigid.names)[1:]]
+    flexible, offset = [], 0
+    modes = _overrides(n_modes, len(links), "n_modes")
+    dampings = _overrides(damping_ratio, len(links), "damping_ratio")
+    for item, link_modes, damping in zip(links, modes, dampings):
+        deflection = model.getJointId(item.link + DEFLECTION)
+        load = tip_load(model, deflection)
+        beam = item.beam(n_modes=link_modes, damping_ratio=damping, tip_mass=load.mass,
+                         tip_inertia=load.inertia)
+        frame = model.getFrameId(item.link, pin.BODY)
+        pin_joint = model.frames[frame].parentJoint
+        flexible.append(FlexibleLink(item.link, beam, joint_ids.index(pin_joint),
+                                     slice(offset, offset + beam.n_modes), frame, pin_joint,
+                                     deflection))
+        offset += beam.n_modes
+    tip_frame = model.getFrameId(links[-1].link + TIP_BODY, pin.BODY)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    return cls(model, tuple(flexible), joint_ids, tip_frame, source=source,
+               source_sha256=digest)
+
+
+def _modes(value: object) -> int:
+    if count(value, "n_modes") > MAX_MODES:
+        raise InputError(modes_beyond_precision(value))
+    return value
+
+
+def _per_link(value: object, check) -> object:
+    """None, one checked value for every flexible link, or a tuple of them (one per link)."""
+    if value is None:
+        return None
+    if isinstance(value, list | tuple):
+        return tuple(check(v) for v in value)
+    return check(value)
+
+
+def _overrides(value: object, n_links: int, name: str) -> tuple:
+    """One override per flexible link (None: the file's)."""
+    if not isinstance(value, tuple):
+        return (value,) * n_links
+    if len(value) != n_links:
+        raise InputError(f"{name} must be one value or {n_links} of them (one per flexible "
+                         f"link), got {len(value)}")
+    return value
+
+
+def _gravity(gravity: object) -> np.ndarray:
+    try:
+        g = np.asarray(gravity, dtype=float)
+    except (TypeError, ValueError):
+        g = None
+    if g is None or g.shape != (3,) or not np.isfinite(g).all():
+        raise InputError(f"gravity must be 3 finite numbers (m/s^2), got {gravity!r}")
+    return g
+
+
+def _build(root: etree._Element, path: Path) -> pin.Model:
+    """Pinocchio's model of a URDF tree; its parser's complaints as a ModelError."""
+    with _captured_stderr() as messages:
+        try:
+            return pin.buildModelFromXML(etree.tostring(root, encoding="unicode"))
+        except Exception:  # Pinocchio's parser raises plain RuntimeError/ValueError
+            pass
+    # urdfdom explains itself on stderr only: bring its words into the message.
+    detail = " ".join(line.strip() for line in messages() if line.startswith("Error:"))
+    raise ModelError(f"Pinocchio cannot build a model from {path}: "
+                     f"{detail.replace('Error: ', '') or 'invalid URDF'}")
+
+
+@contextmanager
+def _captured_stderr():
+    """Collect what C++ code writes to file descriptor 2 (urdfdom's error lines) meanwhile."""
+    lines: list[str] = []
+    with tempfile.TemporaryFile(mode="w+") as sink:
+        saved = os.dup(2)
+        try:
+            os.dup2(sink.fileno(), 2)
+            yield lambda: lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            lines.extend(sink.read().splitlines())
+
+
+def _continuous_as_revolute(root: etree._Element) -> None:
+    """Pinocchio models a continuous joint by (cos, sin); pinflex uses the angle itself."""
+    for joint in root.findall("joint"):
+        if joint.get("type") == "continuous":
+            joint.set("type", "revolute")
+            limit = joint.find("limit")
+            if limit is None:
+                limit = etree.SubElement(joint, "limit", effort="0", velocity="0")
+            limit.set("lower", f"{-_UNBOUNDED:g}")
+            limit.set("upper", f"{_UNBOUNDED:g}")
+
+
+def _check_planar_chain(model: pin.Model, links: tuple[FlexibleLinkDescription, ...],
+                        source: str) -> list[FlexibleLinkDescription]:
+    """A serial chain of revolute joints about axes parallel to the base z whose last link is
+    flexible, every flexible link the child link of a joint; the links in chain order."""
+    names = list(model.names)
+    if model.njoints < 2:
+        raise ModelError(f"{source}: no movable joint")
+    _check_joints(model, names, source)
+    carried = {}
+    for item in links:
+        frame = model.frames[model.getFrameId(item.link, pin.BODY)]
+        if not frame.placement.isIdentity(1e-12):
+            raise ModelError(f"{source}: flexible link '{item.link}' is not the child link of "
+                             "a movable joint")
+        if frame.parentJoint in carried:
+            raise ModelError(f"{source}: flexible links '{carried[frame.parentJoint].link}' and "
+                             f"'{item.link}' are carried by the same joint")
+        carried[frame.parentJoint] = item
+    if model.njoints - 1 not in carried:
+        raise ModelError(f"{source}: the last link of the chain (after joint '{names[-1]}') "
+                         f"must be flexible; flexible: {', '.join(d.link for d in links)}")
+    _check_axes(model, names, source)
+    data = model.createData()
+    pin.forwardKinematics(model, data, np.zeros(model.nq))
+    for joint, item in carried.items():
+        if abs(abs(data.oMi[joint].rotation[2, 2]) - 1.0) > 1e-9:
+            raise ModelError(f"{source}: the frame of flexible link '{item.link}' is tilted "
+                             "out of the plane")
+    return [carried[j] for j in sorted(carried)]
+
+
+def _check_joints(model: pin.Model, names: list[str], source: str) -> None:
+    for j in range(1, model.njoints):
+        kind = model.joints[j].shortname()
+        if kind in _PRISMATIC:
+            raise ModelError(f"{source}: joint '{names[j]}' is prismatic; pinflex supports "
+                             "revolute joints only")
+        if kind not in _REVOLUTE:
+            raise ModelError(f"{source}: joint '{names[j]}' is of kind {kind}; pinflex supports "
+                             "revolute joints only")
+    for j in range(model.njoints):
+        children = [names[k] for k in range(1, model.njoints) if model.parents[k] == j]
+        if len(children) > 1:
+            carrier = "the base" if j == 0 else f"joint '{names[j]}'"
+            raise ModelError(f"{source}: {carrier} carries {len(children)} joints "
+                             f"({', '.join(children)}): pinflex needs a serial chain, not a "
+                             "branching tree")
+
+
+def _check_axes(model: pin.Model, names: list[str], source: str) -> None:
+    data = model.createData()
+    pin.computeJointJacobians(model, data, np.zeros(model.nq))
+    axes = data.J.reshape(6, model.nv)[3:]           # world angular part, one column per joint
+    for j in range(model.nv):
+        axis = axes[:, j]
+        if abs(axis[0]) > 1e-9 or abs(axis[1]) > 1e-9:
+            raise ModelError(f"{source}: joint '{names[j + 1]}' turns about "
+                             f"{np.round(axis, 6).tolist()} in the base frame; pinflex needs every "
+                             "axis parallel to the base z axis (a planar arm)")
+        if abs(abs(axis[2]) - 1.0) > 1e-9:
+            raise ModelError(f"{source}: joint '{names[j + 1]}' has the axis "
+                             f"{np.round(axis, 6).tolist()}; a revolute joint's <axis xyz> must "
+                             "be a unit vector (here along the base z axis)")
