@@ -121,7 +121,9 @@ def test_acceleration_control_is_the_papers_r1_r2(any_arm, rng):
 
 @pytest.mark.parametrize("damping_ratio", [0.0, 0.03])
 def test_acceleration_control_derivatives_match_finite_differences(any_arm, rng, damping_ratio):
-    arm = pinflex.FlexibleArm.from_urdf(any_arm.source, damping_ratio=damping_ratio)
+    arm = pinflex.FlexibleArm.from_urdf(
+        any_arm.source, damping_ratio=damping_ratio, gravity=tuple(any_arm.gravity),
+        geometric_stiffening=[link.beam.geometric_stiffening for link in any_arm.flexible_links])
     worst = 0.0
     for _ in range(3):
         q, dq = random_state(arm, rng)
@@ -274,3 +276,18 @@ def test_data_buffers_are_independent(paper_arm, rng):
     other_q, other_dq = random_state(paper_arm, rng)
     paper_arm.nonlinear_effects(other_q, other_dq, data)
     np.testing.assert_array_equal(paper_arm.nonlinear_effects(q, dq, data), expected)
+
+
+@pytest.mark.parametrize("name", ["paper_arm", "deluca_two_link", "three_link_two_flexible"])
+def test_geometric_stiffening_keeps_the_equations_lagranges(name, rng):
+    """With the axial shortening in the energy, B is still its Hessian, h still follows from
+    Lagrange's equations, and the derivatives of R1, R2 still match finite differences."""
+    arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(name), gravity=(1.0, -9.81, 0.0),
+                                        geometric_stiffening=True)
+    assert all(link.beam.geometric_stiffening for link in arm.flexible_links)
+    test_mass_matrix_is_the_hessian_of_the_kinetic_energy(arm, rng)
+    test_bias_vector_satisfies_lagranges_equations(arm, rng)
+    test_acceleration_control_derivatives_match_finite_differences(arm, rng, 0.02)
+    q, dq = random_state(arm, rng)
+    plain = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(name), gravity=(1.0, -9.81, 0.0))
+    assert np.abs(arm.nonlinear_effects(q, dq) - plain.nonlinear_effects(q, dq)).max() > 1e-6

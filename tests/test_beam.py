@@ -132,9 +132,10 @@ def _moving_state(rng, n_modes):
         rng.normal(0, 1.0, n_modes)
 
 
+@pytest.mark.parametrize("stiffening", [False, True])
 @pytest.mark.parametrize("n_modes", [1, 2, 4])
-def test_modal_residual_derivatives(rng, n_modes):
-    beam = paper_beam(n_modes=n_modes, damping_ratio=0.02)
+def test_modal_residual_derivatives(rng, n_modes, stiffening):
+    beam = paper_beam(n_modes=n_modes, damping_ratio=0.02, geometric_stiffening=stiffening)
     motion, phi, dphi, ddphi = _moving_state(rng, n_modes)
     d_motion, d_phi, d_dphi, d_ddphi = beam.modal_residual_derivatives(motion, phi)
     for analytic, f, z in (
@@ -149,9 +150,10 @@ def test_modal_residual_derivatives(rng, n_modes):
         np.testing.assert_allclose(analytic, numeric, atol=1e-6 * max(1.0, np.abs(numeric).max()))
 
 
+@pytest.mark.parametrize("stiffening", [False, True])
 @pytest.mark.parametrize("n_modes", [1, 2, 4])
-def test_frame_wrench_derivatives(rng, n_modes):
-    beam = paper_beam(n_modes=n_modes)
+def test_frame_wrench_derivatives(rng, n_modes, stiffening):
+    beam = paper_beam(n_modes=n_modes, geometric_stiffening=stiffening)
     motion, phi, dphi, ddphi = _moving_state(rng, n_modes)
     _, d_motion, d_phi, d_dphi, d_ddphi = beam.frame_wrench_derivatives(motion, phi, dphi, ddphi)
     for analytic, f, z in (
@@ -160,21 +162,26 @@ def test_frame_wrench_derivatives(rng, n_modes):
         (d_dphi, lambda v: beam.frame_wrench(motion, phi, v, ddphi), dphi),
         (d_ddphi, lambda a: beam.frame_wrench(motion, phi, dphi, a), ddphi),
     ):
-        np.testing.assert_allclose(analytic, central_difference(f, z, 1e-7), atol=1e-8)
+        # at most quadratic in each argument: a central difference is exact at any step, and
+        # a large one keeps the round-off of the stiff modes' terms small
+        np.testing.assert_allclose(analytic, central_difference(f, z, 1e-2), atol=1e-8)
 
 
-def test_frame_inertia_is_the_hessian_of_the_deformation_energy(rng):
-    beam = paper_beam(n_modes=3)
+@pytest.mark.parametrize("stiffening", [False, True])
+def test_frame_inertia_is_the_hessian_of_the_deformation_energy(rng, stiffening):
+    beam = paper_beam(n_modes=3, geometric_stiffening=stiffening)
     _, phi, dphi, _ = _moving_state(rng, 3)
     velocity = rng.normal(size=3)
-    inertia, coupling = beam.frame_inertia(phi), beam.frame_coupling
+    inertia, coupling = beam.frame_inertia(phi), beam.frame_coupling_batch(phi)
+    # dT is quadratic in the velocities: central differences are exact at any step, and
+    # steps of 0.1 keep the round-off of the stiff modes' terms small
     gradient = lambda nu: central_difference(  # noqa: E731
-        lambda v: np.array([beam.deformation_kinetic_energy(v, phi, dphi)]), nu, 1e-5)[0]
-    np.testing.assert_allclose(central_difference(gradient, velocity, 1e-5), inertia, atol=1e-7)
+        lambda v: np.array([beam.deformation_kinetic_energy(v, phi, dphi)]), nu, 0.1)[0]
+    np.testing.assert_allclose(central_difference(gradient, velocity, 0.1), inertia, atol=1e-10)
     gradient_dphi = central_difference(
-        lambda v: np.array([beam.deformation_kinetic_energy(velocity, phi, v)]), dphi, 1e-6)[0]
+        lambda v: np.array([beam.deformation_kinetic_energy(velocity, phi, v)]), dphi, 0.1)[0]
     np.testing.assert_allclose(gradient_dphi, beam.line_modal_mass @ dphi + coupling.T @ velocity,
-                               atol=1e-8)
+                               atol=1e-10)
 
 
 def test_batched_terms_equal_the_single_state_ones(rng):
@@ -203,3 +210,27 @@ def test_spinning_clamp_gives_the_centrifugal_softening():
     ddphi = -(np.diag(beam.stiffness) / np.diag(beam.modal_mass) - 4.0) * phi
     np.testing.assert_allclose(beam.modal_residual(motion, phi, np.zeros(2), ddphi), 0.0,
                                atol=1e-12 * np.abs(beam.stiffness @ phi).max())
+
+
+def test_centrifugal_stiffening_is_southwells():
+    """A bare uniform cantilever spun at omega about its clamp: the first mode's geometric
+    stiffness is omega^2 times the Southwell coefficient 1.1933 of its modal mass (Rayleigh's
+    quotient with the non-rotating shape; Bhat, J. Sound Vib. 105, 1986), so that in the
+    plane of rotation, where the centrifugal softening takes omega^2 away, its frequency is
+    omega_1^2 + 0.1933 omega^2."""
+    beam = EulerBernoulliBeam(1.0, 1.0, 1.0, n_modes=1, geometric_stiffening=True)
+    h0, h1 = beam._foreshortening
+    assert h1[0, 0] / beam.line_modal_mass[0, 0] == pytest.approx(1.1933, abs=1e-4)
+    omega, phi = 3.0, np.array([1e-3])
+    motion = np.zeros(6)
+    motion[OMEGA] = omega
+    # the modal row at rest in the spinning frame is (K + omega^2 (H1 - M)) phi
+    stiffness = beam.modal_residual(motion, phi, np.zeros(1), np.zeros(1))[0] / phi[0]
+    rotating = stiffness / beam.line_modal_mass[0, 0]
+    assert rotating == pytest.approx(beam.natural_frequencies[0] ** 2 + 0.1933 * omega**2,
+                                     rel=1e-4)
+    # without stiffening, only the softening
+    soft = EulerBernoulliBeam(1.0, 1.0, 1.0, n_modes=1)
+    assert soft.modal_residual(motion, phi, np.zeros(1), np.zeros(1))[0] / phi[0] == (
+        pytest.approx((beam.natural_frequencies[0] ** 2 - omega**2) * beam.line_modal_mass[0, 0],
+                      rel=1e-12))

@@ -131,7 +131,7 @@ def test_model_bad_pinflex_element(capsys: pytest.CaptureFixture[str], tmp_path:
     path = tmp_path / "arm.urdf"
     path.write_text(bundled_model("paper_arm").read_text().replace('length="0.8"', 'length="x"'))
     line = user_error(capsys, "model", str(path))
-    assert f"{path} <flexible_link>: attribute 'length' = 'x' is not a number" in line
+    assert f"{path} <flexible_link link='link3'>: attribute 'length' = 'x' is not a number" in line
 
 
 def test_model_pinocchio_failure_is_one_line(tmp_path: Path) -> None:

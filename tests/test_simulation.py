@@ -30,16 +30,25 @@ def test_paper_arm_free_motion_conserves_energy_over_3_s():
     assert np.ptp(motion.potential) > 1e-2 * energy[0]
 
 
-@pytest.mark.parametrize("name, duration", [("two_link_vertical", 0.5), ("four_link", 2.0)])
-def test_other_bundled_arms_conserve_energy(name, duration):
-    """Relative to the largest kinetic energy: the vertical arm's potential has an arbitrary
-    zero (Pinocchio's), so the total itself is no scale."""
-    arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(name), damping_ratio=0.0)
+@pytest.mark.parametrize("name, duration, gravity, stiffening", [
+    ("two_link_vertical", 0.5, None, False),
+    ("four_link", 2.0, None, False),
+    ("deluca_two_link", 1.0, (0.0, -9.81, 0.0), False),
+    ("three_link_two_flexible", 0.5, (2.0, -9.81, 0.0), False),
+    ("deluca_two_link", 1.0, (0.0, -9.81, 0.0), True),
+    ("paper_arm", 1.0, (0.0, -9.81, 0.0), True),
+])
+def test_other_bundled_arms_conserve_energy(name, duration, gravity, stiffening):
+    """Free motion under in-plane gravity, several flexible links and geometric stiffening
+    conserves the model's energy. Relative to the largest kinetic energy: a vertical arm's
+    potential has an arbitrary zero (Pinocchio's), so the total itself is no scale."""
+    arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(name), damping_ratio=0.0,
+                                        gravity=gravity, geometric_stiffening=stiffening)
     q0, dq0 = _deflected_spinning_start(arm)
     motion = pinflex.simulate(arm, q0, dq0, duration, rtol=1e-11, atol=1e-13)
     energy = motion.total_energy
     assert np.max(np.abs(energy - energy[0])) / motion.kinetic.max() < 1e-8
-    if name == "two_link_vertical":
+    if name == "two_link_vertical" or gravity is not None:
         assert np.ptp(motion.potential) > 0.1 * motion.kinetic.max()   # gravity did work
 
 

@@ -202,31 +202,39 @@ def test_a_three_second_paper_arm_motion_stays_small(paper_arm, tmp_path):
 
 def check_beam(arm: pinflex.FlexibleArm, motion: object, q: np.ndarray, page: Path,
                frames: list[int], magnification: float = 1.0) -> None:
-    """At each keyframe k, drawn at sample q[k]: the boxes join end to end from joint N along
-    (x, m w(x)) in frame N and end at the (magnified) elastic tip, to 1e-9 m."""
+    """At each keyframe k, drawn at sample q[k]: each flexible link's boxes join end to end from
+    its joint along (x, m w(x)) in its frame, where the joints ride the drawn (magnified)
+    deformation of the links before them, and the last ends at the drawn elastic tip, to 1e-9 m."""
     _, manifest, commands = read_page(page)
     objects, clips = objects_of(commands), animation_of(commands)
-    paths = beam_paths(manifest)
+    root = f"/meshcat/{manifest['arm']}/links"
     data = arm.model.createData()
-    nj, length = arm.n_joints, arm.beam.length
-    x = np.linspace(0.0, length, len(paths) + 1)
+    nj = arm.n_joints
     for k in frames:
-        ends = [segment_ends(objects, clips, p, k) for p in paths]
-        pin.forwardKinematics(arm.model, data, q[k, :nj])
-        frame = pin.updateFramePlacement(arm.model, data, arm.flexible_frame)
-        np.testing.assert_allclose(ends[0][0], data.oMi[nj].translation, rtol=0, atol=1e-9)
-        for (_, end), (start, _) in itertools.pairwise(ends):
-            np.testing.assert_allclose(end, start, rtol=0, atol=1e-9)
-        points = np.array([ends[0][0]] + [end for _, end in ends])
-        local = (points - frame.translation) @ frame.rotation          # into frame N's axes
-        np.testing.assert_allclose(local[:, 0], x, rtol=0, atol=1e-9)
-        np.testing.assert_allclose(local[:, 1], magnification * arm.beam.deflection(x, q[k, nj:]),
-                                   rtol=0, atol=1e-9)
-        np.testing.assert_allclose(local[:, 2], 0.0, rtol=0, atol=1e-9)
-        tip = arm.elastic_tip(q[k])
-        rigid = arm.rigid_tip(q[k, :nj])
-        np.testing.assert_allclose(points[-1, :2], rigid + magnification * (tip - rigid),
-                                   rtol=0, atol=1e-9)
+        drawn = q[k].copy()
+        drawn[nj:] *= magnification
+        pin.forwardKinematics(arm.model, data, arm.coordinate_map @ drawn)
+        for link in arm.flexible_links:
+            paths = [p for p in beam_paths(manifest) if p.startswith(f"{root}/{link.name}/")]
+            x = np.linspace(0.0, link.beam.length, len(paths) + 1)
+            ends = [segment_ends(objects, clips, p, k) for p in paths]
+            frame = pin.updateFramePlacement(arm.model, data, link.frame)
+            np.testing.assert_allclose(ends[0][0], data.oMi[link.pin_joint].translation, rtol=0,
+                                       atol=1e-9)
+            for (_, end), (start, _) in itertools.pairwise(ends):
+                np.testing.assert_allclose(end, start, rtol=0, atol=1e-9)
+            points = np.array([ends[0][0]] + [end for _, end in ends])
+            local = (points - frame.translation) @ frame.rotation      # into the link's axes
+            np.testing.assert_allclose(local[:, 0], x, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(
+                local[:, 1], magnification * link.beam.deflection(x, q[k, nj:][link.modes]),
+                rtol=0, atol=1e-9)
+            np.testing.assert_allclose(local[:, 2], 0.0, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(points[-1, :2], arm.elastic_tip(drawn), rtol=0, atol=1e-9)
+        if magnification != 1.0 and len(arm.flexible_links) == 1:
+            tip, rigid = arm.elastic_tip(q[k]), arm.rigid_tip(q[k, :nj])
+            np.testing.assert_allclose(points[-1, :2], rigid + magnification * (tip - rigid),
+                                       rtol=0, atol=1e-9)
         payload = clips.get(f"/meshcat/{manifest['arm']}/payload")
         if payload is not None:
             np.testing.assert_allclose(payload["position"][1][k], points[-1], rtol=0, atol=1e-9)
@@ -267,7 +275,8 @@ def test_the_trace_is_the_elastic_tip_at_every_sample(paper_page, paper_motion):
     np.testing.assert_allclose(points[:, :2], paper_motion.elastic_tip, rtol=0, atol=1e-6)
 
 
-@pytest.mark.parametrize("name", ["two_link_vertical", "four_link"])
+@pytest.mark.parametrize("name", ["two_link_vertical", "four_link", "deluca_two_link",
+                                  "three_link_two_flexible"])
 def test_other_bundled_arms(name, tmp_path):
     arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(name))
     motion = simulated(arm, duration=0.5, samples=16)
@@ -275,13 +284,18 @@ def test_other_bundled_arms(name, tmp_path):
     _, manifest, commands = read_page(path)
     objects = objects_of(commands)
     root = f"/meshcat/{name}"
-    links = [f"link{i}" for i in range(1, arm.n_joints)]
-    assert {f"{root}/links/{link}" for link in links} <= set(objects)
+    flexible = [link.name for link in arm.flexible_links]
+    rigid = [f"link{i}" for i in range(1, arm.n_joints) if f"link{i}" not in flexible]
+    assert {f"{root}/links/{link}" for link in rigid} <= set(objects)
     assert {f"{root}/hubs/{joint}" for joint in arm.joint_names} <= set(objects)
-    assert len(beam_paths(manifest)) == 20
-    assert all(p.startswith(f"{root}/links/{arm.flexible_link}/") for p in beam_paths(manifest))
+    assert len(beam_paths(manifest)) == 20 * len(flexible)
+    for name in flexible:
+        assert sum(p.startswith(f"{root}/links/{name}/") for p in beam_paths(manifest)) == 20
     assert manifest["frames"] == 16
     check_beam(arm, motion, motion.q, path, frames=[0, 8, 15])
+    check_beam(arm, motion, motion.q, pinflex.export_html(
+        motion, tmp_path / f"{name}_x20.html", segments=20, magnification=20.0), frames=[8],
+        magnification=20.0)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -92,8 +92,9 @@ PAPER_CASES = CASES
 def _describe(arm: FlexibleArm) -> str:
     model = arm.model
     flexible = ", ".join(f"'{link.name}'" for link in arm.flexible_links)
+    plural = "s" if len(arm.flexible_links) > 1 else ""
     lines = [f"arm '{model.name}' from {arm.source}",
-             f"  {arm.n_joints} revolute joints, flexible link(s) {flexible}, "
+             f"  {arm.n_joints} revolute joints, flexible link{plural} {flexible}, "
              f"{arm.n_modes} modes: q = [theta_1..{arm.n_joints}, phi_1..{arm.n_modes}]",
              f"  gravity (base frame): {np.array2string(arm.gravity, precision=4)} m/s^2",
              "",

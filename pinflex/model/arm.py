@@ -211,17 +211,19 @@ class FlexibleArm:
     @classmethod
     def from_urdf(cls, path: str | Path, n_modes: int | None = None,
                   damping_ratio: float | None = None,
-                  gravity: tuple[float, float, float] | None = None) -> FlexibleArm:
+                  gravity: tuple[float, float, float] | None = None,
+                  geometric_stiffening: bool | None = None) -> FlexibleArm:
         """Load an arm from a URDF carrying a ``<pinflex>`` element (see :mod:`pinflex.model.description`).
 
-        ``n_modes``, ``damping_ratio`` and ``gravity`` override the file's values (the first two
-        a number for every flexible link, or one per flexible link in chain order). Anything that is not a planar chain of revolute joints whose
+        ``n_modes``, ``damping_ratio``, ``gravity`` and ``geometric_stiffening`` override the
+        file's values (all but gravity a value for every flexible link, or one per flexible
+        link in chain order). Anything that is not a planar chain of revolute joints whose
         last link is flexible is a ModelError.
         """
         from .loading import load_arm   # the loader builds arms: it imports this module
 
         return load_arm(cls, path, n_modes=n_modes, damping_ratio=damping_ratio,
-                        gravity=gravity)
+                        gravity=gravity, geometric_stiffening=geometric_stiffening)
 
     @property
     def beam(self) -> EulerBernoulliBeam:
@@ -546,7 +548,7 @@ class FlexibleArm:
         beam, rows = link.beam, np.arange(self.n_joints, self.nq)[link.modes]
         jt = np.swapaxes(jacobian, 1, 2)
         mass += jt @ beam.frame_inertia_batch(phi) @ jacobian
-        coupling = jt @ beam.frame_coupling                           # (m, n, M_f)
+        coupling = jt @ beam.frame_coupling_batch(phi)                # (m, n, M_f)
         mass[:, :, rows] += coupling
         mass[:, rows, :] += np.swapaxes(coupling, 1, 2)
         mass[:, rows[:, None], rows] += beam.line_modal_mass

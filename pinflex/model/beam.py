@@ -125,6 +125,8 @@ class _MovingFrameTerms:
     line_modal_mass: np.ndarray
     stiffness: np.ndarray
     damping: np.ndarray
+    geometric_stiffening: bool
+    _foreshortening: tuple[np.ndarray, np.ndarray]   # H0, H1 (M, M)
 
     def modal_residual(self, frame_motion: np.ndarray, phi: np.ndarray, dphi: np.ndarray,
                        ddphi: np.ndarray) -> np.ndarray:
@@ -132,17 +134,23 @@ class _MovingFrameTerms:
 
         Mphi ddphi + a (a_y + omega v_x) + b domega - omega^2 Mphi phi + K phi + D dphi.
         """
-        vx, _, omega, _, ay, domega = frame_motion.T
+        vx, vy, omega, ax, ay, domega = frame_motion.T
         drive = np.asarray(ay + omega * vx)[..., None]
-        return ((ddphi - np.asarray(omega * omega)[..., None] * phi) @ self.line_modal_mass
-                + drive * self.line_a + np.asarray(domega)[..., None] * self.line_b
-                + phi @ self.stiffness + dphi @ self.damping)
+        residual = ((ddphi - np.asarray(omega * omega)[..., None] * phi) @ self.line_modal_mass
+                    + drive * self.line_a + np.asarray(domega)[..., None] * self.line_b
+                    + phi @ self.stiffness + dphi @ self.damping)
+        if self.geometric_stiffening:
+            h0, h1 = self._foreshortening
+            axial = np.asarray(ax - omega * vy)[..., None]      # the frame's classical a_x
+            residual = (residual + np.asarray(omega * omega)[..., None] * (phi @ h1)
+                        - axial * (phi @ h0))
+        return residual
 
     def modal_residual_derivatives(self, frame_motion: np.ndarray, phi: np.ndarray
                                    ) -> tuple[np.ndarray, ...]:
         """The partials of :meth:`modal_residual`, for one state or a batch: d/dframe_motion
         (..., M, 6), d/dphi (..., M, M), d/ddphi = D (M, M), d/dddphi = Mphi (M, M)."""
-        vx, _, omega, _, _, _ = frame_motion.T
+        vx, vy, omega, ax, _, _ = frame_motion.T
         omega_, vx_ = np.asarray(omega)[..., None], np.asarray(vx)[..., None]
         d_motion = np.zeros((*np.shape(phi), 6))
         d_motion[..., VX] = omega_ * self.line_a
@@ -150,6 +158,14 @@ class _MovingFrameTerms:
         d_motion[..., AY] = self.line_a
         d_motion[..., DOMEGA] = self.line_b
         d_phi = self.stiffness - (omega_ * omega_)[..., None] * self.line_modal_mass
+        if self.geometric_stiffening:
+            h0, h1 = self._foreshortening
+            h0_phi, h1_phi = phi @ h0, phi @ h1
+            d_motion[..., VY] += omega_ * h0_phi
+            d_motion[..., OMEGA] += 2.0 * omega_ * h1_phi + np.asarray(vy)[..., None] * h0_phi
+            d_motion[..., AX] -= h0_phi
+            axial = np.asarray(ax - omega * vy)[..., None, None]
+            d_phi = d_phi + (omega_ * omega_)[..., None] * h1 - axial * h0
         return d_motion, d_phi, self.damping, self.line_modal_mass
 
     def frame_wrench(self, frame_motion: np.ndarray, phi: np.ndarray, dphi: np.ndarray,
@@ -166,7 +182,25 @@ class _MovingFrameTerms:
         fy = ddphi @ self.line_a - omega * omega * s0
         nz = (ddphi @ self.line_b + (omega * vy - ax) * s0 + domega * np.vecdot(m_phi, phi)
               + 2.0 * omega * np.vecdot(m_phi, dphi))
+        if self.geometric_stiffening:
+            fx, fy, nz = self._foreshortening_wrench(frame_motion, phi, dphi, ddphi, fx, fy, nz)
         return np.array((fx, fy, nz)).T
+
+    def _foreshortening_wrench(self, frame_motion, phi, dphi, ddphi, fx, fy, nz):
+        """The wrench of the axial shortening u(x) = -1/2 phi^T H(x) phi: with c0 = phi H0 phi,
+        c1 = phi H1 phi, s = phi H0 dphi, the momentum (-s, -omega c0 / 2, -v_y c0 / 2 -
+        omega c1) gives f_x -= dphi H0 dphi + phi H0 ddphi - omega^2 c0 / 2,
+        f_y -= domega c0 / 2 + 2 omega s, n_z -= (a_y + omega v_x) c0 / 2 + domega c1
+        + 2 omega phi H1 dphi."""
+        vx, _, omega, _, ay, domega = frame_motion.T
+        h0, h1 = self._foreshortening
+        h0_phi, h1_phi = phi @ h0, phi @ h1
+        c0, c1 = np.vecdot(h0_phi, phi), np.vecdot(h1_phi, phi)
+        s = np.vecdot(h0_phi, dphi)
+        fx = fx - np.vecdot(dphi @ h0, dphi) - np.vecdot(h0_phi, ddphi) + 0.5 * omega**2 * c0
+        fy = fy - 0.5 * domega * c0 - 2.0 * omega * s
+        nz = nz - 0.5 * (ay + omega * vx) * c0 - domega * c1 - 2.0 * omega * np.vecdot(h1_phi, dphi)
+        return fx, fy, nz
 
     def frame_wrench_derivatives(self, frame_motion: np.ndarray, phi: np.ndarray,
                                  dphi: np.ndarray, ddphi: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -192,8 +226,36 @@ class _MovingFrameTerms:
                           np.asarray(omega * vy - ax)[..., None] * a + 2.0 * domega_ * m_phi
                           + 2.0 * omega_ * m_dphi], axis=-2)
         d_dphi = np.stack([-2.0 * omega_ * a, np.zeros_like(m_phi), 2.0 * omega_ * m_phi], axis=-2)
+        if self.geometric_stiffening:
+            d_phi, d_dphi = self._foreshortening_wrench_partials(
+                frame_motion, phi, dphi, ddphi, d_motion, d_phi, d_dphi)
         wrench = self.frame_wrench(frame_motion, phi, dphi, ddphi)
-        return wrench, d_motion, d_phi, d_dphi, self.frame_coupling
+        return wrench, d_motion, d_phi, d_dphi, self.frame_coupling_batch(phi)
+
+    def _foreshortening_wrench_partials(self, frame_motion, phi, dphi, ddphi, d_motion, d_phi,
+                                        d_dphi):
+        """Add the partials of :meth:`_foreshortening_wrench` (d_motion in place)."""
+        vx, vy, omega, _, ay, domega = frame_motion.T
+        h0, h1 = self._foreshortening
+        h0_phi, h1_phi, h0_dphi, h1_dphi = phi @ h0, phi @ h1, dphi @ h0, dphi @ h1
+        c0, c1 = np.vecdot(h0_phi, phi), np.vecdot(h1_phi, phi)
+        s = np.vecdot(h0_phi, dphi)
+        d_motion[..., 0, OMEGA] += omega * c0
+        d_motion[..., 1, OMEGA] -= 2.0 * s
+        d_motion[..., 1, DOMEGA] -= 0.5 * c0
+        d_motion[..., 2, VX] -= 0.5 * omega * c0
+        d_motion[..., 2, OMEGA] -= 0.5 * vx * c0 + 2.0 * np.vecdot(h1_phi, dphi)
+        d_motion[..., 2, AY] -= 0.5 * c0
+        d_motion[..., 2, DOMEGA] -= c1
+        omega_, domega_ = np.asarray(omega)[..., None], np.asarray(domega)[..., None]
+        drive = np.asarray(ay + omega * vx)[..., None]
+        d_phi = d_phi + np.stack([-(ddphi @ h0) + (omega_ * omega_) * h0_phi,
+                                  -domega_ * h0_phi - 2.0 * omega_ * h0_dphi,
+                                  -drive * h0_phi - 2.0 * domega_ * h1_phi
+                                  - 2.0 * omega_ * h1_dphi], axis=-2)
+        d_dphi = d_dphi + np.stack([-2.0 * h0_dphi, -2.0 * omega_ * h0_phi,
+                                    -2.0 * omega_ * h1_phi], axis=-2)
+        return d_phi, d_dphi
 
     def frame_inertia(self, phi: np.ndarray) -> np.ndarray:
         """G(phi) (3, 3): the deformation's share of the mass matrix in frame-N velocity coordinates.
@@ -202,8 +264,7 @@ class _MovingFrameTerms:
         G = [[0, 0, -a.phi], [0, 0, 0], [-a.phi, 0, phi^T Mphi phi]] and the constant
         C = :attr:`frame_coupling`.
         """
-        s0 = -(phi @ self.line_a)
-        return np.array(((0.0, 0.0, s0), (0.0, 0.0, 0.0), (s0, 0.0, phi @ self.line_modal_mass @ phi)))
+        return self.frame_inertia_batch(np.asarray(phi)[None])[0]
 
     def frame_inertia_batch(self, phi: np.ndarray) -> np.ndarray:
         """:meth:`frame_inertia` at many modal states: phi (m, M) -> G (m, 3, 3)."""
@@ -211,7 +272,23 @@ class _MovingFrameTerms:
         inertia = np.zeros((len(phi), 3, 3))
         inertia[:, 0, 2] = inertia[:, 2, 0] = -s0
         inertia[:, 2, 2] = np.vecdot(phi @ self.line_modal_mass, phi)
+        if self.geometric_stiffening:
+            # dT += -omega v_y c0 / 2 - omega^2 c1 / 2 (the shortening's share)
+            h0, h1 = self._foreshortening
+            c0, c1 = np.vecdot(phi @ h0, phi), np.vecdot(phi @ h1, phi)
+            inertia[:, 1, 2] = inertia[:, 2, 1] = -0.5 * c0
+            inertia[:, 2, 2] -= c1
         return inertia
+
+    def frame_coupling_batch(self, phi: np.ndarray) -> np.ndarray:
+        """C(phi) (..., 3, M): :attr:`frame_coupling`, and with geometric stiffening the row
+        -(H0 phi)^T of v_x (dT += -v_x phi^T H0 dphi)."""
+        coupling = np.broadcast_to(self._frame_coupling, (*np.shape(phi)[:-1], 3, len(self.line_a)))
+        if not self.geometric_stiffening:
+            return coupling
+        coupling = coupling.copy()
+        coupling[..., 0, :] = -(phi @ self._foreshortening[0])
+        return coupling
 
     @property
     def frame_coupling(self) -> np.ndarray:
@@ -222,12 +299,23 @@ class _MovingFrameTerms:
                                    dphi: np.ndarray) -> float:
         """dT (J) for the frame velocity (v_x, v_y, omega) in frame N's axes."""
         vx, vy, omega = velocity
-        return float(0.5 * dphi @ self.line_modal_mass @ dphi + dphi @ (self.line_a * vy + self.line_b * omega)
-                     - omega * vx * (self.line_a @ phi) + 0.5 * omega**2 * (phi @ self.line_modal_mass @ phi))
+        energy = (0.5 * dphi @ self.line_modal_mass @ dphi
+                  + dphi @ (self.line_a * vy + self.line_b * omega)
+                  - omega * vx * (self.line_a @ phi)
+                  + 0.5 * omega**2 * (phi @ self.line_modal_mass @ phi))
+        if self.geometric_stiffening:
+            h0, h1 = self._foreshortening
+            energy += (-vx * (phi @ h0 @ dphi) - 0.5 * omega * vy * (phi @ h0 @ phi)
+                       - 0.5 * omega**2 * (phi @ h1 @ phi))
+        return float(energy)
 
     def deformation_potential_energy(self, gravity_local: np.ndarray, phi: np.ndarray) -> float:
-        """1/2 phi^T K phi - g_y a^T phi (J), g_y the in-plane gravity along frame N's y axis."""
-        return float(0.5 * phi @ self.stiffness @ phi - gravity_local[1] * (self.line_a @ phi))
+        """1/2 phi^T K phi - g_y a^T phi (J), g along the frame's axes; with geometric stiffening
+        also + g_x phi^T H0 phi / 2, the weight of the axially shortened beam and tip load."""
+        energy = 0.5 * phi @ self.stiffness @ phi - gravity_local[1] * (self.line_a @ phi)
+        if self.geometric_stiffening:
+            energy += 0.5 * gravity_local[0] * (phi @ self._foreshortening[0] @ phi)
+        return float(energy)
 
 
 @dataclass(frozen=True)
@@ -251,6 +339,10 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         zeta >= 0 of every mode: D_jj = 2 zeta omega_j Mphi_jj.
     tip_inertia : float
         J_t, kg m^2: the rotary inertia the tip carries, about the tip.
+    geometric_stiffening : bool
+        keep the axial shortening u(x) = -1/2 int_0^x w'^2 of the beam and its tip load in
+        the kinetic energy (the centrifugal stiffening; docs/model.md, section 3.2); off by
+        default, as in the paper.
 
     The modes are those of the beam clamped at x = 0 and loaded at its tip by (m_t, J_t); the
     dynamics of the arm use only the line mass's integrals (``line_*``), since the tip load's
@@ -285,6 +377,7 @@ class EulerBernoulliBeam(_MovingFrameTerms):
     n_modes: int = 2
     damping_ratio: float = 0.0
     tip_inertia: float = 0.0
+    geometric_stiffening: bool = False
 
     eigenvalues: np.ndarray = field(init=False, repr=False)
     natural_frequencies: np.ndarray = field(init=False, repr=False)
@@ -298,6 +391,7 @@ class EulerBernoulliBeam(_MovingFrameTerms):
     line_modal_mass: np.ndarray = field(init=False, repr=False)
     tip_slopes: np.ndarray = field(init=False, repr=False)
     _coefficients: tuple = field(init=False, repr=False)
+    _foreshortening: tuple = field(init=False, repr=False)
     _scale: np.ndarray = field(init=False, repr=False)
     _frame_coupling: np.ndarray = field(init=False, repr=False)
 
@@ -313,6 +407,7 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         n_modes: int = 2,
         damping_ratio: float = 0.0,
         tip_inertia: float = 0.0,
+        geometric_stiffening: bool = False,
     ) -> EulerBernoulliBeam:
         """Beam of rectangular section; ``thickness`` is the in-plane (bending) size, all SI."""
         for name, value in (("youngs_modulus", youngs_modulus), ("density", density),
@@ -326,6 +421,7 @@ class EulerBernoulliBeam(_MovingFrameTerms):
             n_modes=n_modes,
             damping_ratio=damping_ratio,
             tip_inertia=tip_inertia,
+            geometric_stiffening=geometric_stiffening,
         )
 
     def __post_init__(self) -> None:
@@ -337,6 +433,9 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         if not (_is_number(self.tip_inertia) and np.isfinite(self.tip_inertia)
                 and self.tip_inertia >= 0.0):
             raise ModelError(f"tip_inertia must be >= 0 kg m^2, got {self.tip_inertia!r}")
+        if not isinstance(self.geometric_stiffening, bool | np.bool_):
+            raise ModelError("geometric_stiffening must be True or False, got "
+                             f"{self.geometric_stiffening!r}")
         if isinstance(self.n_modes, bool) or not isinstance(self.n_modes, (int, np.integer)) \
                 or self.n_modes < 1:
             raise ModelError(f"n_modes must be an integer >= 1, got {self.n_modes!r}")
@@ -376,9 +475,24 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         set_(self, "stiffness", np.diag(self.natural_frequencies**2 * m_diag))
         set_(self, "damping", np.diag(2.0 * self.damping_ratio * self.natural_frequencies * m_diag))
         set_(self, "_frame_coupling", np.stack([np.zeros_like(self.a), self.line_a, self.line_b]))
+        set_(self, "_foreshortening", self._foreshortening_integrals(x, weights))
         for name in ("_frame_coupling", "eigenvalues", "natural_frequencies", "a", "b", "modal_mass",
                      "stiffness", "damping", "line_a", "line_b", "line_modal_mass", "tip_slopes"):
             getattr(self, name).setflags(write=False)
+
+    def _foreshortening_integrals(self, x: np.ndarray, weights: np.ndarray) -> tuple:
+        """H0 = int rhoA H(x) dx + m_t H(L), H1 = int rhoA x H(x) dx + m_t L H(L) (M, M), with
+        H(x) = int_0^x psi' psi'^T: the axial shortening u(x) = -1/2 phi^T H(x) phi weighed by
+        the line mass and the tip load (a point mass at the tip). By parts, H0 = int psi' psi'^T
+        (rho A (L - x) + m_t) dx and H1 = int psi' psi'^T (rho A (L^2 - x^2) / 2 + m_t L) dx."""
+        slope = self.mode_shapes(x, 1)
+        rho_a, m_t, length = self.mass_per_length, self.tip_mass, self.length
+        h0 = (slope * weights * (rho_a * (length - x) + m_t)) @ slope.T
+        h1 = (slope * weights * (0.5 * rho_a * (length**2 - x**2) + m_t * length)) @ slope.T
+        h0, h1 = 0.5 * (h0 + h0.T), 0.5 * (h1 + h1.T)
+        for h in (h0, h1):
+            h.setflags(write=False)
+        return h0, h1
 
     # ------------------------------------------------------------------ shapes
     def mode_shapes(self, x: np.ndarray, derivative: int = 0) -> np.ndarray:

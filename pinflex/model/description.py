@@ -6,6 +6,7 @@ beam data. URDF parsers ignore unknown elements, so the file stays valid for eve
 
     <pinflex version="1">
       <flexible_link link="link3" length="0.8" modes="2" damping_ratio="0.0">
+        <!-- optional attribute geometric_stiffening="true": the centrifugal stiffening -->
         <section youngs_modulus="7.1e10" density="2710" width="0.02" thickness="0.0025"/>
         <!-- or, for any section: <section flexural_rigidity="1.849" mass_per_length="0.1355"/> -->
         <payload link="payload"/>          <!-- optional: a point mass fixed at the beam's tip -->
@@ -474,18 +475,22 @@ class FlexibleLinkDescription:
     payload_link: str | None = None
     payload_mass: float = 0.0
     tip_load: tuple[float, float] | None = None
+    geometric_stiffening: bool = False
 
     def beam(self, n_modes: int | None = None, damping_ratio: float | None = None,
-             tip_mass: float = 0.0, tip_inertia: float = 0.0) -> EulerBernoulliBeam:
+             tip_mass: float = 0.0, tip_inertia: float = 0.0,
+             geometric_stiffening: bool | None = None) -> EulerBernoulliBeam:
         """The link's beam, its modes loaded by ``tip_load`` if given, else by (``tip_mass``,
-        ``tip_inertia``)."""
+        ``tip_inertia``); the arguments that are not None override the element's values."""
         if self.tip_load is not None:
             tip_mass, tip_inertia = self.tip_load
         return EulerBernoulliBeam(
             length=self.length, flexural_rigidity=self.flexural_rigidity,
             mass_per_length=self.mass_per_length, tip_mass=tip_mass, tip_inertia=tip_inertia,
             n_modes=self.n_modes if n_modes is None else n_modes,
-            damping_ratio=self.damping_ratio if damping_ratio is None else damping_ratio)
+            damping_ratio=self.damping_ratio if damping_ratio is None else damping_ratio,
+            geometric_stiffening=(self.geometric_stiffening if geometric_stiffening is None
+                                  else geometric_stiffening))
 
 
 @dataclass(frozen=True)
@@ -556,6 +561,10 @@ def _read_flexible_link(root: etree._Element, flexible: etree._Element,
     if damping_ratio < 0.0:
         raise ModelError(f"{where}: damping_ratio must be >= 0, got {damping_ratio:g}")
     flexural_rigidity, mass_per_length = _read_section(flexible, where)
+    stiffening = flexible.get("geometric_stiffening", "false")
+    if stiffening not in ("true", "false"):
+        raise ModelError(f"{where}: geometric_stiffening must be 'true' or 'false', got "
+                         f"{stiffening!r}")
     _check_beam_inertial(links[name], name, length, mass_per_length, source)
 
     payload_link, payload_mass = None, 0.0
@@ -573,7 +582,8 @@ def _read_flexible_link(root: etree._Element, flexible: etree._Element,
     return FlexibleLinkDescription(
         link=name, length=length, flexural_rigidity=flexural_rigidity,
         mass_per_length=mass_per_length, n_modes=n_modes, damping_ratio=damping_ratio,
-        payload_link=payload_link, payload_mass=payload_mass, tip_load=tip_load)
+        payload_link=payload_link, payload_mass=payload_mass, tip_load=tip_load,
+        geometric_stiffening=stiffening == "true")
 
 
 def _read_section(flexible: etree._Element, where: str) -> tuple[float, float]:

@@ -22,7 +22,7 @@ from ..errors import InputError, ModelError
 from .arm import _UNBOUNDED, FlexibleArm, FlexibleLink
 from .beam import MAX_MODES, modes_beyond_precision
 from .chain import DEFLECTION, TIP_BODY, deforming_chain, tip_load
-from .checks import count, non_negative
+from .checks import count, flag, non_negative
 from .description import FlexibleLinkDescription, parse_urdf_file, read_pinflex
 from .urdf_checks import check_rigid_part
 
@@ -34,12 +34,15 @@ _PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismat
 
 def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = None,
              damping_ratio: float | None = None,
-             gravity: tuple[float, float, float] | None = None) -> FlexibleArm:
+             gravity: tuple[float, float, float] | None = None,
+             geometric_stiffening: bool | None = None) -> FlexibleArm:
     """The arm of the URDF at ``path`` (see :meth:`FlexibleArm.from_urdf`)."""
     if not isinstance(path, str | os.PathLike):
         raise InputError(f"path must be a file path, got {path!r}")
     n_modes = _per_link(n_modes, _modes)
     damping_ratio = _per_link(damping_ratio, lambda v: non_negative(v, "damping_ratio"))
+    geometric_stiffening = _per_link(geometric_stiffening,
+                                     lambda v: flag(v, "geometric_stiffening"))
     if gravity is not None:
         gravity = _gravity(gravity)
     path = Path(path)
@@ -59,11 +62,12 @@ def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = Non
     flexible, offset = [], 0
     modes = _overrides(n_modes, len(links), "n_modes")
     dampings = _overrides(damping_ratio, len(links), "damping_ratio")
-    for item, link_modes, damping in zip(links, modes, dampings):
+    stiffening = _overrides(geometric_stiffening, len(links), "geometric_stiffening")
+    for item, link_modes, damping, stiff in zip(links, modes, dampings, stiffening):
         deflection = model.getJointId(item.link + DEFLECTION)
         load = tip_load(model, deflection)
         beam = item.beam(n_modes=link_modes, damping_ratio=damping, tip_mass=load.mass,
-                         tip_inertia=load.inertia)
+                         tip_inertia=load.inertia, geometric_stiffening=stiff)
         frame = model.getFrameId(item.link, pin.BODY)
         pin_joint = model.frames[frame].parentJoint
         flexible.append(FlexibleLink(item.link, beam, joint_ids.index(pin_joint),

@@ -283,19 +283,34 @@ def _states_at(motion: _Motion, times: np.ndarray) -> np.ndarray:
     return np.stack([np.interp(times, motion.t, column) for column in motion.q.T], axis=1)
 
 
-def _placements(arm: FlexibleArm, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """World placements (4x4) of the joint frames (m, N, 4, 4) and of frame N's body (m, 4, 4)."""
+def _placements(arm: FlexibleArm, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World placements (4x4) at configurations q (m, n) of the joint frames (m, N, 4, 4) and
+    of each flexible link's frame (m, F, 4, 4): every joint rides the deformed links before it."""
     model, data = arm.model, arm.create_data().pin
-    joints = np.empty((len(theta), arm.n_joints, 4, 4))
-    beam = np.empty((len(theta), 4, 4))
-    rigid = np.zeros((len(theta), arm.nq))
-    rigid[:, :arm.n_joints] = theta
-    for k, configuration in enumerate(rigid @ arm.coordinate_map.T):
+    joints = np.empty((len(q), arm.n_joints, 4, 4))
+    links = np.empty((len(q), len(arm.flexible_links), 4, 4))
+    for k, configuration in enumerate(q @ arm.coordinate_map.T):
         pin.forwardKinematics(model, data, configuration)
         for j, joint in enumerate(arm.pin_joints):
             joints[k, j] = data.oMi[joint].homogeneous
-        beam[k] = pin.updateFramePlacement(model, data, arm.flexible_frame).homogeneous
-    return joints, beam
+        for f, link in enumerate(arm.flexible_links):
+            links[k, f] = pin.updateFramePlacement(model, data, link.frame).homogeneous
+    return joints, links
+
+
+def _drawn(arm: FlexibleArm, q: np.ndarray, magnification: float) -> np.ndarray:
+    """q with the modal coordinates magnified: the configuration drawn."""
+    drawn = np.array(q, dtype=float)
+    drawn[:, arm.n_joints:] *= magnification
+    return drawn
+
+
+def _link_lengths(arm: FlexibleArm) -> list[float]:
+    """Joint i to joint i + 1 (m), i = 1..N-1: a flexible link's beam length, else the offset
+    of the next joint in the URDF."""
+    beams = {link.joint: link.beam.length for link in arm.flexible_links}
+    return [beams.get(i, float(np.linalg.norm(arm.model.jointPlacements[joint].translation)))
+            for i, joint in enumerate(arm.pin_joints[1:])]
 
 
 def _quaternions(rotations: np.ndarray) -> np.ndarray:
@@ -319,9 +334,10 @@ def _link_names(arm: FlexibleArm) -> list[str]:
     names = []
     for j in range(1, arm.n_joints + 1):
         bodies = [f.name for f in arm.model.frames
-                  if f.parentJoint == j and f.type == pin.FrameType.BODY]
+                  if f.parentJoint == arm.pin_joints[j - 1] and f.type == pin.FrameType.BODY]
         names.append(bodies[0] if bodies else arm.joint_names[j - 1])
-    names[-1] = arm.flexible_link
+    for link in arm.flexible_links:
+        names[link.joint] = link.name
     return [_path_element(name) for name in names]
 
 
@@ -384,15 +400,16 @@ class _Scene:
         self.root = f"/meshcat/{self.name}"
         self.objects: list[tuple[str, object]] = []
         self.tracks: list[_Track] = []
-        self.joints, self.frame_n = _placements(arm, self.q[:, : arm.n_joints])
-        self.link_lengths = [float(np.linalg.norm(arm.model.jointPlacements[j + 1].translation))
-                             for j in range(1, arm.n_joints)]
-        self.reach = sum(self.link_lengths) + arm.beam.length
+        self.joints, self.link_frames = _placements(
+            arm, _drawn(arm, self.q, options.magnification))
+        self.link_lengths = _link_lengths(arm)
+        self.reach = sum(self.link_lengths) + arm.flexible_links[-1].beam.length
         self.link_names = _link_names(arm)
 
         self._rigid_links()
         self._hubs()
-        beam_points = self._flexible_link()
+        self.segment_paths: list[str] = []
+        beam_points = self._flexible_links()
         tip = beam_points[:, -1]
         self.plane_z = float(np.mean(tip[:, 2]))
         self._payload(tip)
@@ -419,10 +436,11 @@ class _Scene:
     def _rigid_links(self) -> None:
         """Links 1..N-1: a box from joint i to joint i+1, fixed in joint i's frame."""
         arm, reach = self.motion.arm, self.reach
+        flexible = {link.joint for link in arm.flexible_links}
         for j, length in enumerate(self.link_lengths, start=1):
-            if length < 1e-9:
-                continue                          # coincident joints: nothing to draw
-            offset = np.array(arm.model.jointPlacements[j + 1].translation)
+            if length < 1e-9 or j - 1 in flexible:
+                continue                          # coincident joints, or a beam: drawn apart
+            offset = np.array(arm.model.jointPlacements[arm.pin_joints[j]].translation)
             axis = self.joints[0, j - 1, :3, :3].T @ np.array([0.0, 0.0, 1.0])
             world = self.joints[:, j - 1] @ _box_in_joint_frame(offset, axis)
             path = f"{self.root}/links/{self.link_names[j - 1]}"
@@ -442,15 +460,24 @@ class _Scene:
             position = self.joints[:, j, :3, 3].copy()
             self.tracks.append(_Track(path, _translated(upright, position[0]), position))
 
-    def _flexible_link(self) -> np.ndarray:
-        """The beam as boxes along the chords of its deformed centreline (x_s, m w(x_s, t)) in
-        frame N, x_s = L s / S. Returns the centreline's points (m, S + 1, 3) in the base frame."""
-        arm, options = self.motion.arm, self.options
-        beam, nj, n_seg = arm.beam, arm.n_joints, options.segments
+    def _flexible_links(self) -> np.ndarray:
+        """Every flexible link drawn deformed (:meth:`_beam`); returns their centrelines'
+        points (m, F (S + 1), 3) in the base frame, the last link's tip last."""
+        arm = self.motion.arm
+        return np.concatenate([self._beam(f, link) for f, link in enumerate(arm.flexible_links)],
+                              axis=1)
+
+    def _beam(self, f: int, link) -> np.ndarray:
+        """Flexible link f as boxes along the chords of its deformed centreline (x_s, m w(x_s, t))
+        in its frame, x_s = L s / S. Returns the centreline's points (m, S + 1, 3) in the base."""
+        options, nj = self.options, self.motion.arm.n_joints
+        beam, n_seg = link.beam, options.segments
         x = np.linspace(0.0, beam.length, n_seg + 1)
         dx = beam.length / n_seg
-        w = options.magnification * beam.deflection(x, self.q[:, nj:].T).T   # (m, S + 1)
-        rotation, origin = self.frame_n[:, :3, :3], self.frame_n[:, :3, 3]
+        phi = self.q[:, nj:][:, link.modes]
+        w = options.magnification * beam.deflection(x, phi.T).T               # (m, S + 1)
+        frame = self.link_frames[:, f]
+        rotation, origin = frame[:, :3, :3], frame[:, :3, 3]
         local = np.stack([np.broadcast_to(x, w.shape), w, np.zeros_like(w)], axis=-1)
         points = origin[:, None, :] + np.einsum("mij,msj->msi", rotation, local)
         rise = np.diff(w, axis=1)                                            # (m, S)
@@ -460,9 +487,8 @@ class _Scene:
         centre = 0.5 * (points[:, :-1] + points[:, 1:])
         quat = _turned_about_z(_quaternions(rotation), np.arctan2(rise, dx))
         box = self.g.Box([dx, _BEAM_IN_PLANE * self.reach, _BEAM_OUT_OF_PLANE * self.reach])
-        self.segment_paths = []
         for s in range(n_seg):
-            path = f"{self.root}/links/{self.link_names[-1]}/segment_{s:03d}"
+            path = f"{self.root}/links/{self.link_names[link.joint]}/segment_{s:03d}"
             self.segment_paths.append(path)
             self._mesh(path, box, "beam")
             scale = np.ones((len(w), 3))
@@ -474,25 +500,22 @@ class _Scene:
 
     def _payload(self, tip: np.ndarray) -> None:
         """A sphere at the drawn (magnified) tip, tip (m, 3), if the arm carries a payload."""
-        if self.motion.arm.beam.tip_mass > 0.0:
+        if self.motion.arm.flexible_links[-1].beam.tip_mass > 0.0:
             path = f"{self.root}/payload"
             self._mesh(path, self.g.Sphere(_PAYLOAD_RADIUS * self.reach), "payload")
             self.tracks.append(_Track(path, _translated(np.eye(4), tip[0]), tip))
 
     def _traces(self) -> None:
         """Lines through the tip at the motion's own samples (exact, not interpolated): the
-        elastic tip p_N + R_N (L, delta) and, if magnified, the drawn tip p_N + R_N (L, m delta)."""
+        elastic tip p_e(q) and, if magnified, the drawn tip p_e(theta, m phi)."""
         arm, magnification = self.motion.arm, self.options.magnification
-        _, frames = _placements(arm, self.motion.q[:, : arm.n_joints])
-        delta = self.motion.q[:, arm.n_joints:].sum(axis=1)
         lift = np.array([0.0, 0.0, _LINE_LIFT * self.reach])
         traces = [("elastic_tip_trace", 1.0, "trace" if magnification == 1.0 else "true_trace")]
         if magnification != 1.0:
             traces.append(("magnified_tip_trace", magnification, "trace"))
         for name, factor, colour in traces:
-            local = np.column_stack([np.full(len(delta), arm.beam.length), factor * delta,
-                                     np.zeros(len(delta)), np.ones(len(delta))])
-            points = np.einsum("mij,mj->mi", frames, local)[:, :3] + lift
+            tip = arm.elastic_tip_batch(_drawn(arm, self.motion.q, factor))[0]
+            points = np.column_stack([tip, np.full(len(tip), self.plane_z)]) + lift
             self._line(f"{self.root}/{name}", points, colour)
 
     def _desired(self, desired_path: np.ndarray | None) -> np.ndarray | None:

@@ -137,7 +137,7 @@ def test_too_many_modes_are_refused_with_the_bound(tmp_path):
         EulerBernoulliBeam(0.8, 1.85, 0.135, n_modes=300)
     assert str(MAX_MODES) in str(info.value)
     path = edited(tmp_path, set_attributes("pinflex/flexible_link", modes="226"))
-    assert "<flexible_link>" in model_error(path)
+    assert "<flexible_link link='link3'>" in model_error(path)
 
 
 # ---------------------------------------------------------------------------------------------
