@@ -135,7 +135,7 @@ def test_acceleration_control_derivatives_match_finite_differences(any_arm, rng,
         # R1 and R2 reach 1e4 (the stiffness terms), so steps are chosen against round-off:
         # central differences of 1e-5 in x, Richardson-extrapolated (their h^2 error shows on
         # the arms with several flexible links), and of 1e-2 in u, where both are affine.
-        def difference(step, u=u):
+        def difference(step, x=x, u=u):
             return central_difference(lambda z: np.concatenate(arm.acceleration_control(z, u)),
                                       x, step)
 

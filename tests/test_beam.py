@@ -219,7 +219,7 @@ def test_centrifugal_stiffening_is_southwells():
     plane of rotation, where the centrifugal softening takes omega^2 away, its frequency is
     omega_1^2 + 0.1933 omega^2."""
     beam = EulerBernoulliBeam(1.0, 1.0, 1.0, n_modes=1, geometric_stiffening=True)
-    h0, h1 = beam._foreshortening
+    h1 = beam._foreshortening[1]
     assert h1[0, 0] / beam.line_modal_mass[0, 0] == pytest.approx(1.1933, abs=1e-4)
     omega, phi = 3.0, np.array([1e-3])
     motion = np.zeros(6)

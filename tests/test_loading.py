@@ -170,7 +170,8 @@ def test_negative_youngs_modulus(tmp_path: Path) -> None:
 
 def test_zero_modes(tmp_path: Path) -> None:
     path = edited(tmp_path, lambda root: flexible(root).set("modes", "0"))
-    with pytest.raises(ModelError, match=r"<flexible_link link='link3'>: modes must be an integer >= 1, got 0"):
+    with pytest.raises(ModelError,
+                       match=r"<flexible_link link='link3'>: modes must be an integer >= 1, got 0"):
         FlexibleArm.from_urdf(path)
 
 

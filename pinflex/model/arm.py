@@ -220,7 +220,7 @@ class FlexibleArm:
         link in chain order). Anything that is not a planar chain of revolute joints whose
         last link is flexible is a ModelError.
         """
-        from .loading import load_arm   # the loader builds arms: it imports this module
+        from .loading import load_arm  # the loader builds arms: it imports this module
 
         return load_arm(cls, path, n_modes=n_modes, damping_ratio=damping_ratio,
                         gravity=gravity, geometric_stiffening=geometric_stiffening)

@@ -235,7 +235,7 @@ class _MovingFrameTerms:
     def _foreshortening_wrench_partials(self, frame_motion, phi, dphi, ddphi, d_motion, d_phi,
                                         d_dphi):
         """Add the partials of :meth:`_foreshortening_wrench` (d_motion in place)."""
-        vx, vy, omega, _, ay, domega = frame_motion.T
+        vx, _, omega, _, ay, domega = frame_motion.T
         h0, h1 = self._foreshortening
         h0_phi, h1_phi, h0_dphi, h1_dphi = phi @ h0, phi @ h1, dphi @ h0, dphi @ h1
         c0, c1 = np.vecdot(h0_phi, phi), np.vecdot(h1_phi, phi)
