@@ -359,3 +359,19 @@ def test_torque_spikes_at_the_ends_are_clipped_and_noted(paper_motion):
         notes = [text for text in ax.texts if text.get_gid() == "clipped"]
         assert len(notes) == 1 and f"{tau[:2, i].max():.3g}" in notes[0].get_text()
     assert not [t for ax in plots.joint_torques(paper_motion).axes for t in ax.texts]
+
+
+def test_tip_deflection_draws_every_flexible_link():
+    """On an arm with two flexible links the figure has both links' tip deflections (mm), the
+    last solid as delta, the first dotted."""
+    arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model("deluca_two_link"))
+    q0 = np.concatenate([[0.2, -0.3], [3e-3, -1e-3, 2e-3, 1e-4]])
+    motion = pinflex.simulate(arm, q0, np.zeros(arm.nq), 0.3, n_samples=31)
+    ax = plots.tip_deflection(motion).axes[0]
+    lines = _data_lines(ax)
+    assert len(lines) == 2
+    np.testing.assert_allclose(lines[0].get_ydata(), 1e3 * motion.deflections[:, 1], rtol=1e-12)
+    np.testing.assert_allclose(lines[1].get_ydata(), 1e3 * motion.deflections[:, 0], rtol=1e-12)
+    assert lines[1].get_linestyle() == ":"
+    assert [t.get_text() for t in ax.texts if t.get_gid() == "links"] == [
+        "solid: link2, dotted: link1"]

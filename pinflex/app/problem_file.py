@@ -15,6 +15,7 @@ A point-to-point problem (the paper's case 4, ``examples/case4.toml``)::
     n_modes = 2                      # optional: the URDF's by default
     # damping_ratio = 0.0            # optional: the URDF's by default
     # gravity = [0.0, 0.0, -9.81]    # optional, m/s^2 in the base frame: the URDF's by default
+    # geometric_stiffening = false   # optional: the centrifugal stiffening (the URDF's by default)
 
     [weights]                        # running cost w_phi delta^2 + w_tau |tau|^2 + w_v |dtheta|^2
     w_phi = 50.0
@@ -239,7 +240,7 @@ def _join(where: str, key: str) -> str:
 # The parts of a problem
 # ---------------------------------------------------------------------------------------------
 
-_ARM_KEYS = ("urdf", "model", "n_modes", "damping_ratio", "gravity")
+_ARM_KEYS = ("urdf", "model", "n_modes", "damping_ratio", "gravity", "geometric_stiffening")
 _END_KEYS = ("tip", "joints")
 _WEIGHT_KEYS = ("w_phi", "w_tau", "w_v")
 
@@ -258,7 +259,10 @@ def _arm(reader: _Reader, document: dict) -> FlexibleArm:
     damping = reader.number(arm, "damping_ratio", "arm") if "damping_ratio" in arm else None
     gravity = (tuple(reader.numbers(arm, "gravity", "arm", size=3, what=" (m/s^2)"))
                if "gravity" in arm else None)
-    return FlexibleArm.from_urdf(path, n_modes=n_modes, damping_ratio=damping, gravity=gravity)
+    stiffening = (reader.boolean(arm, "geometric_stiffening", "arm")
+                  if "geometric_stiffening" in arm else None)
+    return FlexibleArm.from_urdf(path, n_modes=n_modes, damping_ratio=damping, gravity=gravity,
+                                 geometric_stiffening=stiffening)
 
 
 def _end(reader: _Reader, document: dict, key: str, n_joints: int) -> Tip | Joints:

@@ -23,7 +23,8 @@ METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 class Simulation:
     """Time histories of a simulated motion (N joints, M modes, n = N + M, n_t samples).
 
-    t (n_t,) s; q, dq (n_t, n); tau (n_t, N) N m; delta (n_t,) tip deflection, m;
+    t (n_t,) s; q, dq (n_t, n); tau (n_t, N) N m; delta (n_t,) the last flexible link's tip
+    deflection, m (``deflections`` all of them, (n_t, F));
     rigid_tip, elastic_tip (n_t, 2) m; kinetic, potential (n_t,) J.
     """
 
@@ -37,6 +38,11 @@ class Simulation:
     elastic_tip: np.ndarray
     kinetic: np.ndarray
     potential: np.ndarray
+
+    @property
+    def deflections(self) -> np.ndarray:
+        """Each flexible link's tip deflection (n_t, F), m, in chain order."""
+        return self.q[:, self.arm.n_joints:] @ self.arm.deflection_matrix.T
 
     @property
     def x(self) -> np.ndarray:
@@ -102,7 +108,8 @@ def simulate(arm: FlexibleArm, q0: np.ndarray, dq0: np.ndarray, duration: float,
     tau = np.array([torque_at(tk, qk, dqk) for tk, qk, dqk in zip(t, q, dq)])
     energies = np.array([arm.energy(qk, dqk, data) for qk, dqk in zip(q, dq)])
     return Simulation(
-        arm=arm, t=t, q=q, dq=dq, tau=tau, delta=q[:, arm.n_joints:].sum(axis=1),
+        arm=arm, t=t, q=q, dq=dq, tau=tau,
+        delta=q[:, arm.n_joints:] @ arm.deflection_matrix[-1],
         rigid_tip=np.array([arm.rigid_tip(qk[:arm.n_joints], data) for qk in q]),
         elastic_tip=np.array([arm.elastic_tip(qk, data) for qk in q]),
         kinetic=energies[:, 0], potential=energies[:, 1])

@@ -79,6 +79,8 @@ DPI = 120
 _COLOURS = colormaps["tab10"].colors
 _JOINT_STYLES = ("-", "--", "-.", ":", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 3)))
 _LIMIT_STYLE = {"color": "0.45", "linestyle": (0, (5, 3)), "linewidth": 1.0, "zorder": 1}
+#: line styles of the tip deflections of the flexible links before the last
+_EARLIER_LINKS = ("dotted", "dashdot", "dashed")
 _GUIDE = "0.2"  # colour of the legend's style keys when several motions share one style
 
 Motions = object  # one motion or a sequence of them (kept loose: duck-typed)
@@ -105,6 +107,7 @@ class _Motion:
     width: float  # line width, points
     converged: bool = True
     dashes: object = "-"  # line style of its curves: dashed where it lies on an earlier motion
+    deflections: np.ndarray | None = None  # (n_t, F): every flexible link's, the last = delta
 
     @property
     def n_joints(self) -> int:
@@ -141,7 +144,8 @@ def _adapt(motion: object, number: int, label: str | None, colour: tuple,
                              f"pinflex.Simulation")
         arrays = {"t": motion.t, "theta": theta, "dtheta": dtheta, "tau": motion.tau,
                   "delta": motion.delta, "rigid_tip": motion.rigid_tip,
-                  "elastic_tip": motion.elastic_tip}
+                  "elastic_tip": motion.elastic_tip,
+                  "deflections": getattr(motion, "deflections", None)}
         n_joints = int(arm.n_joints)
     except AttributeError as exc:
         raise InputError(f"{name} ({type(motion).__name__}) lacks what a motion has: {exc}") from None
@@ -150,9 +154,11 @@ def _adapt(motion: object, number: int, label: str | None, colour: tuple,
     except (TypeError, ValueError) as exc:
         raise InputError(f"{name}: its histories are not numeric arrays ({exc})") from None
     n_t = arrays["t"].size
+    if arrays["deflections"] is None or arrays["deflections"].ndim == 0:
+        arrays["deflections"] = arrays["delta"][:, None]   # a motion that has only delta
     expected = {"t": (n_t,), "theta": (n_t, n_joints), "dtheta": (n_t, n_joints),
                 "tau": (n_t, n_joints), "delta": (n_t,), "rigid_tip": (n_t, 2),
-                "elastic_tip": (n_t, 2)}
+                "elastic_tip": (n_t, 2), "deflections": (n_t, arrays["deflections"].shape[-1])}
     if arrays["t"].ndim != 1 or n_t < 2:
         raise InputError(f"{name}: t must be a 1-D array of at least 2 times, got shape "
                          f"{arrays['t'].shape}")
@@ -420,10 +426,19 @@ def _tip_deflection(motions: list[_Motion], ax: Axes | None, legend: bool = True
     for m in motions:
         ax.plot(m.t, 1e3 * m.delta, color=m.colour, linewidth=m.width, linestyle=m.dashes,
                 zorder=_zorder(m), gid="data", label="_data")
+        # the links before the last, thinner, each in its own dash pattern
+        for f, style in zip(range(m.deflections.shape[1] - 1), _EARLIER_LINKS):
+            ax.plot(m.t, 1e3 * m.deflections[:, f], color=m.colour, linewidth=0.6 * m.width,
+                    linestyle=style, zorder=_zorder(m), gid="data", label="_earlier_link")
     _style(ax)
     _time_limits(ax, motions)
     ax.set_xlabel("t (s)")
     ax.set_ylabel(r"tip deflection $\delta$ (mm)")
+    if max(m.deflections.shape[1] for m in motions) > 1:
+        names = [link.name for link in motions[0].arm.flexible_links]
+        ax.text(0.01, 0.98, "solid: " + names[-1] + "".join(
+            f", {style}: {name}" for style, name in zip(_EARLIER_LINKS, names[:-1])),
+            transform=ax.transAxes, va="top", fontsize="small", gid="links")
     _title(ax, "Tip deflection", motions)
     if legend:
         _legend(ax, _motion_handles(motions), own)
