@@ -637,9 +637,10 @@ class FlexibleArm:
                 pin.forwardKinematics(model, d, qp[k], vp[k], ap[k])
             for link, raw in zip(self.flexible_links, raws):
                 if derivatives:
-                    parts = pin.getFrameAccelerationDerivatives(model, d, link.frame, local)
-                    raw.v_dq[k], raw.a_dq[k], raw.a_dv[k], raw.jacobian[k] = (
-                        part.reshape(6, nv) for part in parts)
+                    # (6, nv_p) matrices: nv_p >= 3 (a joint and a tip's two), never a vector
+                    (raw.v_dq[k], raw.a_dq[k], raw.a_dv[k],
+                     raw.jacobian[k]) = pin.getFrameAccelerationDerivatives(model, d, link.frame,
+                                                                            local)
                 raw.velocity[k] = pin.getFrameVelocity(model, d, link.frame, local).vector
                 raw.acceleration[k] = pin.getFrameAcceleration(model, d, link.frame, local).vector
                 if raw.rotation is not None:

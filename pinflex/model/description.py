@@ -1,25 +1,30 @@
 """The arm description: parameter tables, the URDF written from them, and the ``<pinflex>`` element.
 
 A pinflex arm is an ordinary URDF (read by Pinocchio for the rigid part) plus one extension
-element, ``<pinflex>``, a child of ``<robot>``, that names the flexible link and carries its
-beam data. URDF parsers ignore unknown elements, so the file stays valid for every other tool::
+element, ``<pinflex>``, a child of ``<robot>``, that names the flexible links (one
+``<flexible_link>`` each, the chain's last link always among them) and carries their beam data.
+URDF parsers ignore unknown elements, so the file stays valid for every other tool::
 
     <pinflex version="1">
       <flexible_link link="link3" length="0.8" modes="2" damping_ratio="0.0">
         <!-- optional attribute geometric_stiffening="true": the centrifugal stiffening -->
         <section youngs_modulus="7.1e10" density="2710" width="0.02" thickness="0.0025"/>
         <!-- or, for any section: <section flexural_rigidity="1.849" mass_per_length="0.1355"/> -->
-        <payload link="payload"/>          <!-- optional: a point mass fixed at the beam's tip -->
+        <payload link="payload"/>          <!-- optional: a body centred on the beam's tip -->
+        <!-- optional: <tip_load mass="1.2" inertia="0.13"/>, the load the modes are computed
+             for (kg, kg m^2 about the tip); by default what the link carries, stretched -->
       </flexible_link>
       <gravity xyz="0 0 -9.81"/>           <!-- optional, base frame, m/s^2; this is the default -->
     </pinflex>
 
 Conventions the URDF must follow (checked on loading, see :mod:`pinflex.model.arm`):
 
-- the flexible link is the child of the last revolute joint; its frame has x along the beam;
+- each flexible link is the child of a revolute joint, the last link of the chain one of them;
+  its frame has x along the beam;
 - its own ``<inertial>`` is the undeformed beam alone (mass rho*A*L at (L/2, 0, z)); hubs and the
   payload are separate links on fixed joints, so that the beam's line mass is not counted twice;
-- the payload link sits at (L, 0, z) of the flexible link's frame, a point mass (zero inertia).
+- what hangs from a flexible link (the next joint, the payload) sits at its root or its tip
+  (L, 0, z); the payload link's centre of mass at its origin.
 
 The bundled arms are written by :func:`write_urdf` from TOML parameter tables (``models/*.toml``);
 see :class:`ArmParameters` for the table's keys.
