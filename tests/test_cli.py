@@ -401,6 +401,14 @@ def test_solve_check_only_reads_the_file(capsys: pytest.CaptureFixture[str]) -> 
     assert out == f"{EXAMPLE}: {pinflex.paper_case(4).describe()}\n"
 
 
+def test_solve_without_the_joint_range(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, err = run(capsys, "solve", str(EXAMPLE), "--check", "--no-joint-limits")
+    assert (status, err) == (0, "")
+    free = pinflex.paper_case(4).with_joint_limits(None)
+    assert out == f"{EXAMPLE}: {free.describe()}\n" and "URDF's range" not in out
+    assert "URDF's range" in pinflex.paper_case(4).describe()
+
+
 def test_solve_missing_file(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     line = user_error(capsys, "solve", str(tmp_path / "absent.toml"))
     assert line == f"pinflex solve: error: problem file not found: {tmp_path / 'absent.toml'}"

@@ -107,7 +107,7 @@ def test_not_utf8(tmp_path: Path) -> None:
 @pytest.mark.parametrize(("change", "message"), [
     (("duration = 2.0", "duration = 2.0\ncolour = 'red'"),
      "unknown key 'colour' (allowed: kind, arm, start, goal, duration, weights, goal_angles, "
-     "torque_limit, speed_limit)"),
+     "torque_limit, speed_limit, joint_limits)"),
     (("w_v = 3.0", "w_v = 3.0\nw_e = 1.0\nw_x = 2"),
      "unknown keys 'w_e', 'w_x' in [weights] (allowed: w_phi, w_tau, w_v)"),
     (("n_modes = 1", "n_modes = 1\nmodes = 2"),
@@ -137,12 +137,54 @@ def test_not_utf8(tmp_path: Path) -> None:
     (("w_tau = 2.0", "w_tau = 0.0"), "w_tau must be > 0"),
     (("duration = 2.0", "duration = 2.0\n[path]\npaper = true"),
      "unknown key 'path' (allowed: kind, arm, start, goal, duration, weights, goal_angles, "
-     "torque_limit, speed_limit); a path problem needs kind = \"path\""),
+     "torque_limit, speed_limit, joint_limits); a path problem needs kind = \"path\""),
     (("duration = 2.0", "kind = 'circle'\nduration = 2.0"),
      "unknown kind 'circle' (supported: point_to_point, path)"),
 ])
 def test_bad_values_name_the_key(tmp_path: Path, change: tuple[str, str], message: str) -> None:
     assert_error_of_changed(tmp_path, SMALL, change, message)
+
+
+@pytest.mark.parametrize(("line", "engage", "lower", "upper"), [
+    ("", "when_reached", [-2 * np.pi] * 3, [2 * np.pi] * 3),          # the URDF's, by default
+    ("joint_limits = 'urdf'\n", "when_reached", [-2 * np.pi] * 3, [2 * np.pi] * 3),
+    ("joint_limits = {lower = -1.5, upper = [1.5, 1.5, 0.6]}\n", "always", [-1.5] * 3,
+     [1.5, 1.5, 0.6]),
+])
+def test_joint_limits_from_the_urdf_or_the_file(tmp_path: Path, line: str, engage: str,
+                                                lower: list[float], upper: list[float]) -> None:
+    joints = read_problem(write(tmp_path, line + SMALL)).constraints.joints
+    assert (joints.engage, joints.lower.tolist(), joints.upper.tolist()) == (engage, lower, upper)
+
+
+def test_joint_limits_none_in_every_kind(tmp_path: Path) -> None:
+    assert read_problem(write(tmp_path, "joint_limits = 'none'\n" + SMALL)).constraints.joints \
+        is None
+    for formulation in ("constrained", "elastic"):
+        top = f"formulation = '{formulation}'\njoint_limits = 'none'\n"
+        assert read_problem(path_file(tmp_path, top=top)).constraints.joints is None
+        assert read_problem(path_file(tmp_path, top=f"formulation = '{formulation}'\n")
+                            ).constraints.joints.engage == "when_reached"
+
+
+@pytest.mark.parametrize(("line", "message"), [
+    ("joint_limits = 'off'", "'joint_limits' must be \"urdf\", \"none\" or a table { lower = .., "
+                             "upper = .. } (rad), got 'off' (a string)"),
+    ("joint_limits = {lower = -1.0}", "missing key 'joint_limits.upper'"),
+    ("joint_limits = {lower = -1.0, upper = 1.0, middle = 0.0}",
+     "unknown key 'middle' in [joint_limits] (allowed: lower, upper)"),
+    ("joint_limits = {lower = -1.0, upper = [1.0, 1.0]}",
+     "'joint_limits.upper' must be an array of 3 numbers (one per joint, rad), got [1.0, 1.0]"),
+    ("joint_limits = {lower = [-1.0, 1.0, -1.0], upper = 0.5}",
+     "the joint limits of joint 2 (theta_2) need lower < upper, got lower 1 and upper 0.5 rad"),
+    ("joint_limits = {lower = -0.1, upper = 0.1}",
+     "the start's joint angles [0.0, 0.2, 0.0] rad lie outside the joint limits: joint 2 at 0.2 "
+     "rad, not in [-0.1, 0.1]"),
+])
+def test_bad_joint_limits_name_the_key(tmp_path: Path, line: str, message: str) -> None:
+    start = SMALL.replace("[0.0, 0.0, 0.0]", "[0.0, 0.2, 0.0]")
+    assert_error_of_changed(tmp_path, start, ("duration = 2.0", f"{line}\nduration = 2.0"),
+                            message)
 
 
 def assert_error_of_changed(tmp_path: Path, text: str, change: tuple[str, str],
@@ -325,7 +367,8 @@ def test_samples_duration_must_be_the_last_time(tmp_path: Path) -> None:
 @pytest.mark.parametrize(("change", "message"), [
     (("duration = 2.0", "duration = 2.0\nstart = {tip = [1.4, 0.0]}"),
      "unknown key 'start' (allowed: kind, arm, path, duration, formulation, weights, goal_angles, "
-     "torque_limit, speed_limit, constraint_rate, regularisation); a path problem starts and ends "
+     "torque_limit, speed_limit, joint_limits, constraint_rate, regularisation); a path problem "
+     "starts and ends "
      "where its [path] does"),
     (("duration = 2.0", "duration = 2.0\ntorque_limit = 0.06"),
      "'torque_limit' is for formulation = \"elastic\" only: the constrained formulation (the rigid "

@@ -4,6 +4,7 @@
                       [--formulation {constrained,elastic}]
                                          the paper's cases: solutions, figures, animations, tables
     pinflex solve PROBLEM.toml [--out DIR] [--tol T] [--time-limit S] [--no-html]
+                               [--no-joint-limits]
                                          a problem described in a TOML file (pinflex.app.problem_file)
     pinflex sweep (PROBLEM.toml | --case K) --grid w_phi=1,10,100 [--grid ...] [--points FILE.toml]
                   [--out DIR] [--tol T] [--workers N] [--restart] [--objectives a,b,c]
@@ -53,6 +54,8 @@ problem file (TOML; examples/case4.toml is the paper's case 4):
   goal_angles = [...]            optional: the goal's inverse kinematics to start from, rad
   torque_limit = 0.06            optional, N m: a number or one per joint (exact)
   speed_limit = 0.5              optional, rad/s: a number or one per joint
+  joint_limits = "urdf"          optional: the URDF's position range (the default, a hard
+                                 stop), "none", or {lower = -1.5, upper = 1.5} rad instead
   [arm]
   model = "paper_arm"            a bundled arm, or urdf = "arm.urdf" (relative to the file)
   n_modes = 2                    optional; damping_ratio, gravity = [x, y, z] optional too
@@ -69,6 +72,7 @@ elastic): the tip follows [path] rest to rest, from its start to its end
                                  "elastic": the elastic tip tracked in the cost, no constraint
   goal_angles = [...]            optional, as above
   torque_limit, speed_limit      optional, elastic only, as above
+  joint_limits                   optional, as above
   constraint_rate = 0.0          optional, constrained only: Baumgarte rate, 1/s
   regularisation = 1e-12         optional, constrained only: relative epsilon
   [path]                         exactly one of:
@@ -205,6 +209,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                          f"{args.time_limit:g}")
     path = Path(args.problem)
     problem = read_problem(path)
+    if args.no_joint_limits:
+        problem = problem.with_joint_limits(None)
     print(f"{path}: {problem.describe()}")
     if args.check:
         return 0
@@ -215,6 +221,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         if args.direct:
             direct = solve_direct(problem, 100)
             print(direct.summary())
+            if notice := direct.limit_notice():
+                print(f"note: the direct solution {notice}")
             guess = direct if direct.converged else None
         solution = solve(problem, tol=args.tol, branches=not args.single_branch,
                          progress=_progress(args.quiet), guess=guess, time_limit=args.time_limit)
@@ -467,6 +475,9 @@ def _solve_verb(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--time-limit", type=float, default=TIME_LIMIT, metavar="S",
                         help=f"stop the solve after S seconds and report it as not converged "
                              f"(default {TIME_LIMIT:g})")
+    parser.add_argument("--no-joint-limits", action="store_true",
+                        help="do not keep the joint angles within the URDF's position range (or "
+                             "the file's joint_limits); a motion beyond it is still reported")
     parser.add_argument("--check", action="store_true",
                         help="read and check the file, print the problem it describes, and stop")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")

@@ -9,6 +9,9 @@ A point-to-point problem (the paper's case 4, ``examples/case4.toml``)::
     # goal_angles = [-0.52, 0.21, 0.75]   # optional: the goal's inverse kinematics to start from
     # torque_limit = 0.06            # optional, N m: one number or one per joint, enforced exactly
     # speed_limit = 0.5              # optional, rad/s: one number or one per joint
+    # joint_limits = "urdf"          # optional: "urdf" (the default: the URDF's position range,
+                                     # a hard stop), "none", or { lower = -1.5, upper = 1.5 } (rad:
+                                     # numbers or one per joint) in its place
 
     [arm]
     model = "paper_arm"              # a bundled arm, or urdf = "my_arm.urdf" (relative to this file)
@@ -33,6 +36,7 @@ and end the path's own::
     # goal_angles = [...]            # optional: the end's inverse kinematics to start from, rad
     # torque_limit = 0.06            # optional, elastic only: N m, a number or one per joint
     # speed_limit = 0.5              # optional, elastic only: rad/s, a number or one per joint
+    # joint_limits = "urdf"          # optional, as for point to point
     # constraint_rate = 0.0          # optional, constrained only: Baumgarte rate omega_c, 1/s
     # regularisation = 1e-12         # optional, constrained only: epsilon, relative
 
@@ -84,6 +88,7 @@ from ..ocp import (
     Tip,
     Weights,
 )
+from ..ocp.constraints.limits import URDF_RANGE
 from ..ocp.paths import CircularArc, SampledPath, TipPath
 from ..paper.cases import PAPER_START_NUDGE, paper_path
 
@@ -214,17 +219,34 @@ class _Reader:
         path = Path(self.string(table, key, where)).expanduser()
         return path if path.is_absolute() else self.folder / path
 
-    def limit(self, table: dict, key: str, n_joints: int, unit: str) -> float | list[float] | None:
+    def limit(self, table: dict, key: str, n_joints: int, unit: str,
+              where: str = "") -> float | list[float] | None:
         """A limit: absent, one number for every joint, or an array of one per joint."""
         if key not in table:
             return None
         value = table[key]
         if isinstance(value, list):
-            return self.numbers(table, key, size=n_joints, what=f" (one per joint, {unit})")
+            return self.numbers(table, key, where, size=n_joints,
+                                what=f" (one per joint, {unit})")
         if not _is_number(value):
-            raise InputError(self.wrong_type(key, value, f"a number ({unit}) or an array of "
+            raise InputError(self.wrong_type(_join(where, key), value, f"a number ({unit}) or an array of "
                                                          f"{n_joints} (one per joint)"))
         return float(value)
+
+    def joint_limits(self, document: dict, n_joints: int) -> str | tuple | None:
+        """``joint_limits``: absent or "urdf" (the URDF's range), "none", or a table of lower
+        and upper (rad, a number or one per joint each); as the problems take it."""
+        if "joint_limits" not in document:
+            return URDF_RANGE
+        value = document["joint_limits"]
+        if isinstance(value, str) and value in (URDF_RANGE, "none"):
+            return None if value == "none" else URDF_RANGE
+        if not isinstance(value, dict):
+            raise InputError(self.wrong_type("joint_limits", value, '"urdf", "none" or a table '
+                                             "{ lower = .., upper = .. } (rad)"))
+        self.keys(value, ("lower", "upper"), "joint_limits", required=("lower", "upper"))
+        return tuple(self.limit(value, key, n_joints, "rad", where="joint_limits")
+                     for key in ("lower", "upper"))
 
 
 def _is_number(value: object) -> bool:
@@ -291,11 +313,12 @@ def _point_to_point(reader: _Reader, document: dict) -> PointToPoint:
     return PointToPoint(arm, start, goal, duration, weights,
                         goal_angles=_goal_angles(reader, document, arm.n_joints),
                         torque_limit=reader.limit(document, "torque_limit", arm.n_joints, "N m"),
-                        speed_limit=reader.limit(document, "speed_limit", arm.n_joints, "rad/s"))
+                        speed_limit=reader.limit(document, "speed_limit", arm.n_joints, "rad/s"),
+                        joint_limits=reader.joint_limits(document, arm.n_joints))
 
 
 _POINT_TO_POINT_KEYS = ("kind", "arm", "start", "goal", "duration", "weights", "goal_angles",
-                        "torque_limit", "speed_limit")
+                        "torque_limit", "speed_limit", "joint_limits")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -308,7 +331,7 @@ FORMULATIONS = {
     "elastic": "the elastic tip tracked in the cost, no constraint (PathTracking)",
 }
 _PATH_KEYS = ("kind", "arm", "path", "duration", "formulation", "weights", "goal_angles",
-              "torque_limit", "speed_limit", "constraint_rate", "regularisation")
+              "torque_limit", "speed_limit", "joint_limits", "constraint_rate", "regularisation")
 _PATH_WEIGHT_KEYS = ("w_phi", "w_tau", "w_e")
 #: Keys that belong to one formulation only: the formulation, and why.
 _ONE_FORMULATION = {
@@ -356,14 +379,17 @@ def _path_problem(reader: _Reader, document: dict) -> PathTracking:
     path = _path(reader, document, formulation)
     arm = _arm(reader, document)
     goal_angles = _goal_angles(reader, document, arm.n_joints)
+    joint_limits = reader.joint_limits(document, arm.n_joints)
     if formulation == "elastic":
         return PathTracking(arm, path, weights, goal_angles=goal_angles,
                             torque_limit=reader.limit(document, "torque_limit", arm.n_joints, "N m"),
-                            speed_limit=reader.limit(document, "speed_limit", arm.n_joints, "rad/s"))
+                            speed_limit=reader.limit(document, "speed_limit", arm.n_joints, "rad/s"),
+                            joint_limits=joint_limits)
     options = {key: reader.number(document, key) for key in ("constraint_rate", "regularisation")
                if key in document}
     try:
-        return PathConstrained(arm, path, weights, goal_angles=goal_angles, **options)
+        return PathConstrained(arm, path, weights, goal_angles=goal_angles,
+                               joint_limits=joint_limits, **options)
     except SingularPoseError as exc:
         raise InputError(f"{reader.source}: {exc}; in this file: [path] start_angle = "
                          f"{PAPER_START_NUDGE:g} (as pinflex.paper_case starts the paper's arc), or "

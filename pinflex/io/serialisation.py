@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.arm import FlexibleArm
+from ..ocp.constraints.limits import URDF_RANGE, bounds_array, bounds_list
 from ..ocp.ends import Joints, Tip
 from ..ocp.path_constrained import PathConstrained
 from ..ocp.path_tracking import PathTracking
@@ -46,10 +47,19 @@ def problem_from_dict(description: dict) -> Problem:
         raise InputError(f"unknown problem kind {kind!r}: expected one of {sorted(_READERS)}")
     problem = _READERS[kind](description)
     joints = description.get("joint_limits")
-    if joints is not None:
-        problem = problem.with_joint_limits(joints["lower"], joints["upper"], joints["barrier"],
-                                            joints["penalty"])
+    if joints is not None and joints.get("engage", "always") == "always":
+        problem = problem.with_joint_limits(bounds_array(joints["lower"], -np.inf),
+                                            bounds_array(joints["upper"], np.inf),
+                                            joints["barrier"], joints["penalty"])
     return problem
+
+
+def _joint_limits_from_dict(description: dict) -> str | None:
+    """What the kinds' constructors take for the description's joint limits: the URDF's range
+    ("urdf", re-read from the same file) or none (a given range is set afterwards, with its
+    treatment). A description without the key (pinflex before the URDF's range) had none."""
+    joints = description.get("joint_limits")
+    return URDF_RANGE if joints is not None and joints.get("engage") == "when_reached" else None
 
 
 def _arm_to_dict(arm: FlexibleArm) -> dict:
@@ -79,8 +89,8 @@ def _limits_to_dict(problem: Problem) -> dict:
             "speed_limit": None if speed is None else speed.tolist(),
             "speed_barrier": problem.speed_barrier, "speed_penalty": problem.speed_penalty,
             "joint_limits": None if joints is None else {
-                "lower": joints.lower.tolist(), "upper": joints.upper.tolist(),
-                "barrier": joints.barrier, "penalty": joints.penalty}}
+                "lower": bounds_list(joints.lower), "upper": bounds_list(joints.upper),
+                "barrier": joints.barrier, "penalty": joints.penalty, "engage": joints.engage}}
 
 
 def _limits_from_dict(description: dict) -> dict:
@@ -88,7 +98,8 @@ def _limits_from_dict(description: dict) -> dict:
             "torque_smoothing": description.get("torque_smoothing", 0.0),
             "speed_limit": description.get("speed_limit"),
             "speed_barrier": description.get("speed_barrier", 1e-3),
-            "speed_penalty": description.get("speed_penalty", 1e3)}
+            "speed_penalty": description.get("speed_penalty", 1e3),
+            "joint_limits": _joint_limits_from_dict(description)}
 
 
 def _end_to_dict(target: Tip | Joints) -> dict:
@@ -124,7 +135,8 @@ def _path_constrained(description: dict) -> Problem:
                            PathConstrained.weights_type(**description["weights"]),
                            goal_angles=np.array(description["goal_angles"]),
                            constraint_rate=description["constraint_rate"],
-                           regularisation=description["regularisation"])
+                           regularisation=description["regularisation"],
+                           joint_limits=_joint_limits_from_dict(description))
 
 
 _WRITERS: dict[str, Callable[[Problem], dict]] = {

@@ -4,7 +4,14 @@ A problem says what is solved (:class:`Problem`); the methods of :mod:`pinflex.m
 """
 
 from . import paths
-from .constraints import Constraints, JointLimit, RigidTipOnPath, SpeedLimit, TorqueLimit
+from .constraints import (
+    Constraints,
+    JointLimit,
+    RigidTipOnPath,
+    SpeedLimit,
+    TorqueLimit,
+    joint_range_of,
+)
 from .costs import (
     CostSum,
     CostTerm,
@@ -30,6 +37,6 @@ __all__ = [
     "JointEnd", "JointLimit", "JointSpeed", "Joints", "PathConstrained", "PathEnd", "PathTracking",
     "PathWeights", "PointToPoint", "Pose", "Problem", "RigidTipOnPath", "SampledPath",
     "SpeedLimit", "TermDerivatives", "Tip", "TipDeflection", "TipEnd", "TipPath", "TipTracking",
-    "TorqueEffort", "TorqueLimit", "WeightedTerm", "Weights", "inverse_kinematics", "paths",
-    "resolve_end",
+    "TorqueEffort", "TorqueLimit", "WeightedTerm", "Weights", "inverse_kinematics",
+    "joint_range_of", "paths", "resolve_end",
 ]

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.arm import FlexibleArm
+from .constraints.limits import URDF_RANGE, JointLimits
 from .costs import CostSum, TipDeflection, TipTracking, TorqueEffort, WeightedTerm
 from .ends import Tip
 from .paths import TipPath
@@ -51,7 +52,7 @@ class PathTracking(Problem):
                  torque_smoothing: float = 0.0,
                  speed_limit: float | np.ndarray | None = None,
                  speed_barrier: float = 1e-3, speed_penalty: float = 1e3,
-                 joint_limits: tuple[object, object] | None = None) -> None:
+                 joint_limits: JointLimits = URDF_RANGE) -> None:
         check_path(arm, path)
         weights = _weights(weights, PathWeights)
         super().__init__(arm, *resolve_ends(arm, Tip(*path.start), Tip(*path.end), goal_angles),

@@ -5,7 +5,8 @@ r"""Point to point (the paper's example 1): rest to rest between two ends in a g
 
 each end given in joint space (:class:`~pinflex.ocp.ends.Joints`) or as a tip position
 (:class:`~pinflex.ocp.ends.Tip`; at a redundant tip end the joint angles are free on the
-self-motion manifold, docs/model.md section 5), with optional torque and speed limits.
+self-motion manifold, docs/model.md section 5), with optional torque and speed limits; the
+joint angles kept within the URDF's position range unless told otherwise (``joint_limits``).
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.arm import FlexibleArm
-from .constraints import Constraints, JointLimit, SpeedLimit, TorqueLimit, limit_vector
+from .constraints import Constraints, SpeedLimit, TorqueLimit, limit_vector
+from .constraints.limits import URDF_RANGE, JointLimits, joint_limit
 from .costs import CostSum, JointSpeed, TipDeflection, TorqueEffort, WeightedTerm
 from .ends import End, Joints, Tip, resolve_end
 from .problem import Problem
@@ -43,9 +45,13 @@ class PointToPoint(Problem):
         mu and ``speed_penalty`` the weights of Pontryagin's barrier and of its penalty beyond
         the limit when the problem's canonical system is built as it is
         (``Pontryagin(problem)``); :func:`pinflex.solve` walks its own, from the cost's size.
-    joint_limits : (lower, upper), optional
-        lower_i <= theta_i <= upper_i (rad, numbers or (N,) each;
-        :class:`~pinflex.ocp.constraints.JointLimit`), kept like the speed limit.
+    joint_limits : "urdf" (default), None or (lower, upper)
+        "urdf": the URDF's position range (``<limit lower upper>``, none on a continuous joint),
+        a hard stop kept by both methods, which Pontryagin's treatment engages only when a
+        motion solved without it reaches it (docs/model.md, sections 1.3 and 7); None: no joint
+        limits; (lower, upper): lower_i <= theta_i <= upper_i instead (rad, numbers or (N,)
+        each, -inf and +inf on a joint left free; :class:`~pinflex.ocp.constraints.JointLimit`),
+        kept like the speed limit.
     """
 
     weights_type = Weights
@@ -58,7 +64,7 @@ class PointToPoint(Problem):
                  torque_smoothing: float = 0.0,
                  speed_limit: float | np.ndarray | None = None,
                  speed_barrier: float = 1e-3, speed_penalty: float = 1e3,
-                 joint_limits: tuple[object, object] | None = None) -> None:
+                 joint_limits: JointLimits = URDF_RANGE) -> None:
         _check_arm(arm)
         weights = _weights(weights, Weights)
         costs = CostSum((WeightedTerm("deflection", float(weights.w_phi), TipDeflection()),
@@ -101,17 +107,15 @@ def _weights(weights: object, kind: type) -> object:
 def limit_constraints(arm: FlexibleArm, torque_limit: float | np.ndarray | None,
                       torque_smoothing: float, speed_limit: float | np.ndarray | None,
                       speed_barrier: float, speed_penalty: float,
-                      joint_limits: tuple[object, object] | None = None) -> Constraints:
+                      joint_limits: JointLimits = URDF_RANGE) -> Constraints:
     """The torque, speed and joint limits of a problem's arguments (their treatment checked
     even where absent)."""
     torque = TorqueLimit(np.ones(arm.n_joints), torque_smoothing)
     speed = SpeedLimit(np.ones(arm.n_joints), speed_barrier, speed_penalty)
-    if joint_limits is not None and not (isinstance(joint_limits, tuple | list)
-                                         and len(joint_limits) == 2):
-        raise InputError(f"joint_limits must be (lower, upper), got {joint_limits!r}")
     return Constraints(
         torque=None if torque_limit is None else TorqueLimit(
             limit_vector(torque_limit, arm.n_joints, "torque_limit"), torque.smoothing),
         speed=None if speed_limit is None else SpeedLimit(
             limit_vector(speed_limit, arm.n_joints, "speed_limit"), speed.barrier, speed.penalty),
-        joints=None if joint_limits is None else JointLimit.between(*joint_limits, arm.n_joints))
+        joints=joint_limit(arm, joint_limits))
+

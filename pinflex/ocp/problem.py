@@ -30,6 +30,7 @@ from ..errors import InputError
 from ..model.arm import ArmData, FlexibleArm
 from ..model.checks import positive
 from .constraints import Constraints, JointLimit, SpeedLimit, TorqueLimit, limit_vector
+from .constraints.limits import JointLimits, joint_limit
 from .costs import CostSum, CostTerm
 from .ends import End
 from .paths import TipPath
@@ -222,15 +223,22 @@ class Problem:
             limit_vector(limit, self.arm.n_joints, "speed_limit"), barrier, penalty)
         return self._replaced(constraints=_with(self.constraints, speed=speed))
 
-    def with_joint_limits(self, lower: float | np.ndarray | None,
+    def with_joint_limits(self, lower: float | np.ndarray | str | None,
                           upper: float | np.ndarray | None = None, barrier: float = 1e-3,
                           penalty: float = 1e3) -> Problem:
-        """The same problem with lower <= theta <= upper (rad; None: no joint limits)."""
-        if lower is not None and upper is None:
+        """The same problem with lower <= theta <= upper (rad, -inf and +inf on a joint left
+        free); ``lower`` "urdf": the URDF's range (the problems' default), None: no joint
+        limits."""
+        if isinstance(lower, str) or lower is None:
+            if upper is not None:
+                raise InputError(f"joint limits {lower!r} take no upper bound")
+            joints: JointLimits = lower
+        elif upper is None:
             raise InputError("joint limits need both lower and upper")
-        joints = None if lower is None else JointLimit.between(lower, upper, self.arm.n_joints,
-                                                               barrier, penalty)
-        return self._replaced(constraints=_with(self.constraints, joints=joints))
+        else:
+            joints = (lower, upper)
+        return self._replaced(constraints=_with(
+            self.constraints, joints=joint_limit(self.arm, joints, barrier, penalty)))
 
     def without_limits(self) -> Problem:
         """The same problem without its torque, speed and joint limits."""
@@ -255,9 +263,11 @@ class Problem:
         text = "" if self.torque_limit is None else f", |tau| <= {self.torque_limit.tolist()} N m"
         if self.speed_limit is not None:
             text += f", |dtheta| < {self.speed_limit.tolist()} rad/s"
-        if self.joint_limits is not None:
-            lower, upper = self.joint_limits
-            text += f", {lower.tolist()} <= theta <= {upper.tolist()} rad"
+        joints = self.constraints.joints
+        if joints is not None and joints.engage == "when_reached":
+            text += ", theta within the URDF's range"
+        elif joints is not None:
+            text += f", {joints.lower.tolist()} <= theta <= {joints.upper.tolist()} rad"
         return text
 
     def __repr__(self) -> str:
@@ -325,10 +335,16 @@ def _with(constraints: Constraints, **changes: object) -> Constraints:
 
 
 def _check_joint_limits(joints: JointLimit, start: End, goal: End) -> None:
-    """An end that fixes its joint angles must fix them within the limits."""
+    """An end that fixes its joint angles must fix them within the limits (the joints named)."""
     for name, end in (("start", start), ("goal", goal)):
         theta = end.fixed_theta
-        if theta is not None and np.any((theta < joints.lower) | (theta > joints.upper)):
+        if theta is None:
+            continue
+        outside = np.flatnonzero((theta < joints.lower) | (theta > joints.upper))
+        if outside.size:
+            which = ", ".join(f"joint {j + 1} at {theta[j]:.4g} rad, not in "
+                              f"[{joints.lower[j]:.4g}, {joints.upper[j]:.4g}]" for j in outside)
+            source = (" (the URDF's range; joint_limits=None lifts it)"
+                      if joints.engage == "when_reached" else "")
             raise InputError(f"the {name}'s joint angles {np.round(theta, 4).tolist()} rad lie "
-                             f"outside the joint limits [{joints.lower.tolist()}, "
-                             f"{joints.upper.tolist()}]")
+                             f"outside the joint limits{source}: {which}")

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..ocp.problem import Problem
-from .measures import TrajectoryMeasures
+from .measures import NOTICE_TOLERANCE, TrajectoryMeasures
 
 __all__ = ["DirectSolution"]
 
@@ -19,7 +19,8 @@ class DirectSolution(TrajectoryMeasures):
     the multipliers; parameters: the tip ends' transversality multipliers (estimated). cost J
     (Simpson's rule of the running cost on the collocation points) and cost_terms; converged
     (IPOPT's own verdict); diagnostics: IPOPT's status, iterations, evaluations, seconds, the
-    largest constraint violation."""
+    largest constraint violation. Its excess over the limits: :meth:`limit_violations`,
+    :meth:`limit_notice`, :meth:`joint_range_excess` (the summary names a joint range left)."""
 
     problem: Problem
     t: np.ndarray
@@ -44,7 +45,15 @@ class DirectSolution(TrajectoryMeasures):
         return (f"direct collocation {verdict} ({d.get('status')}): J = {self.cost:.6g}, "
                 f"{d.get('iterations')} IPOPT iterations, {d.get('seconds', 0.0):.2f} s, "
                 f"{d.get('intervals')} intervals, largest constraint violation "
-                f"{d.get('constraint_violation', float('nan')):.2e}")
+                f"{d.get('constraint_violation', float('nan')):.2e}{self._range_text()}")
+
+    def _range_text(self) -> str:
+        """'; beyond the joint range on joint j by .. rad at .. s, ...', or '' within it (to
+        :data:`~.measures.NOTICE_TOLERANCE`)."""
+        excess, times = self.joint_range_excess()
+        over = [f"joint {j + 1} by {excess[j]:.3g} rad at {times[j]:.3g} s"
+                for j in np.flatnonzero(excess > NOTICE_TOLERANCE)]
+        return f"; beyond the joint range on {', '.join(over)}" if over else ""
 
     def __repr__(self) -> str:
         return f"<pinflex.DirectSolution: {self.summary()}>"

@@ -119,34 +119,6 @@ class Solution(TrajectoryMeasures):
         second = self.t[~half][np.argmax(np.abs(self.delta[~half]))]
         return float(first), float(second)
 
-    def limit_violations(self) -> dict[str, np.ndarray]:
-        """By how much each joint exceeds the arm's limits (0 where within): 'torque' N m and
-        'speed' rad/s, each (N,), against the URDF's (the paper's 0.06 N m, 0.5 rad/s), and
-        'joints' rad against the problem's joint limits (zeros without them)."""
-        arm = self.problem.arm
-        violations = {"torque": np.maximum(self.max_torque - arm.effort_limit, 0.0),
-                      "speed": np.maximum(self.max_speed - arm.velocity_limit, 0.0),
-                      "joints": np.zeros(arm.n_joints)}
-        if self.problem.joint_limits is not None:
-            lower, upper = self.problem.joint_limits
-            violations["joints"] = np.maximum(np.max(self.theta - upper, axis=0),
-                                              np.max(lower - self.theta, axis=0)).clip(0.0)
-        return violations
-
-    def limit_notice(self) -> str | None:
-        """One line saying which limits the motion exceeds, by how much on which joint (the
-        URDF's speed and torque limits, the problem's joint limits), or None within them all:
-        for the command line, beside :meth:`limit_violations`' numbers."""
-        parts, violations = [], self.limit_violations()
-        for key, what, unit in (("speed", "the URDF's speed limit", "rad/s"),
-                                ("torque", "the URDF's torque limit", "N m"),
-                                ("joints", "the joint limits", "rad")):
-            excess = violations[key]
-            over = [f"joint {j + 1} by {excess[j]:.3g} {unit}" for j in np.flatnonzero(excess > 0)]
-            if over:
-                parts.append(f"{what} ({', '.join(over)})")
-        return f"exceeds {'; '.join(parts)}" if parts else None
-
     @property
     def hamiltonian_variation(self) -> float:
         """max |H - median H| relative to max(|median H|, J / T): H is constant on an optimum of
@@ -177,6 +149,8 @@ class Solution(TrajectoryMeasures):
             "torque_violation_Nm": violations["torque"].tolist(),
             "speed_violation_rad_s": violations["speed"].tolist(),
             "joint_violation_rad": violations["joints"].tolist(),
+            "joint_violation_time_s": [None if np.isnan(t) else float(t)
+                                       for t in self.joint_range_excess()[1]],
             "path_length_m": self.path_length,
             "elastic_path_length_m": self.elastic_path_length,
             "hamiltonian_variation": self.hamiltonian_variation,

@@ -180,8 +180,14 @@ class _Walk:
 
 
 def _geometric(a: np.ndarray | None, b: np.ndarray | None, s: float) -> np.ndarray | None:
-    """a^(1-s) b^s, elementwise; None where there is no limit."""
-    return None if a is None else np.exp((1.0 - s) * np.log(a) + s * np.log(b))
+    """a^(1-s) b^s, elementwise (b where b is infinite: a joint without limits); None where
+    there is no limit."""
+    if a is None:
+        return None
+    finite = np.isfinite(b)
+    walked = np.array(b, dtype=float)
+    walked[finite] = np.exp((1.0 - s) * np.log(a[finite]) + s * np.log(b[finite]))
+    return walked
 
 
 def _level(values: tuple[float, ...], k: float) -> float:
@@ -208,13 +214,14 @@ def start_at_limits(problem: Problem, direct: DirectSolution, tol: float, max_no
                     say: Progress) -> tuple[tuple[Pontryagin, BVPResult], dict]:
     """The problem from a direct solution that holds its limits: the sharpening walk of
     :func:`limit_continuation` alone, from the smoothed saturation and the barrier's first
-    weight at the limits themselves."""
+    weight at the limits themselves (a joint limit engaged when reached, where the direct
+    solution reaches it)."""
     guess = resampled(problem, direct)
     mu0 = 0.01 * abs(direct.cost) / problem.duration / problem.arm.n_joints
-    target = Relaxation.of(problem)
+    target = Relaxation.of(problem, reached=direct.theta)
     reached, result, steps = limit_continuation(Pontryagin(problem, target.free()), target, guess,
                                                 tol, max_nodes, say, barrier=mu0, at_limits=True)
-    short = reached.relaxation.limits_short_of(problem) if result.success else ""
+    short = reached.relaxation.limits_short_of(target) if result.success else ""
     info = {"limit_continuation": steps}
     if short:
         result = replace(result, success=False,

@@ -7,7 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..methods.failures import STAGE_FAILURES
-from ..methods.pontryagin import BVPResult, Pontryagin
+from ..methods.pontryagin import BVPResult, Pontryagin, Relaxation
 from ..ocp.problem import Problem
 from ..results.direct_solution import DirectSolution
 from .bvp import warm_start
@@ -49,7 +49,7 @@ def _pontryagin_from(problem: Problem, direct: DirectSolution, tol: float, max_n
                      say: Progress, info: dict) -> tuple[Pontryagin, BVPResult] | None:
     """Pontryagin's coarse solve from a converged direct solution, or None; its account into
     ``info``."""
-    if not problem.limited:
+    if not Relaxation.of(problem, direct.theta).limited:
         canonical = Pontryagin(problem)
         result = warm_start(canonical, direct, tol, max_nodes)
         info["result"] = result.describe()

@@ -12,6 +12,9 @@ The strategy, all automatic, as stages:
    Pontryagin seed fails.
 3. **Limits.** With torque, speed or joint limits, steps 1-2 solve the problem without them, and the
    limit continuation walks them down and sharpens them (:func:`.continuation.limit_continuation`).
+   A joint limit that engages when reached (the URDF's range, by default) joins only when the
+   motion without it reaches it (:meth:`~pinflex.methods.pontryagin.Relaxation.of`): an inactive
+   hard stop leaves the free optimum the problem's own, and no barrier perturbs it.
 4. **Direct fallback** (:mod:`.fallback`): when the seeds or the continuation fail, direct
    collocation with the limits as bounds, and Pontryagin's solve from it.
 5. **Refinement** to ``tol`` on predicted meshes (:mod:`.refinement`).
@@ -121,7 +124,7 @@ class _Attempt:
 def _strategy(problem: Problem, branches: bool, guess: Solution | DirectSolution | None,
               fallback: bool, seed: str, run: Settings, diagnostics: dict) -> Solution:
     """The stages of the module docstring, in order."""
-    if isinstance(guess, DirectSolution) and problem.limited:
+    if isinstance(guess, DirectSolution) and Relaxation.of(problem, guess.theta).limited:
         solved = _warm_start_at_limits(problem, guess, run, diagnostics)
         if solved is not None:
             return solved
@@ -150,7 +153,8 @@ def _coarse_stages(problem: Problem, branches: bool, guess: Solution | DirectSol
         best = _warm_start(problem, guess, Stage.WARM_START, run, trials)
     elif seed == "direct":
         guess = _direct_seed(problem, branches, run, trials)
-        found = guess if guess.converged and not problem.limited else None
+        found = (guess if guess.converged and not Relaxation.of(problem, guess.theta).limited
+                 else None)
         best = _warm_start(problem, guess, Stage.FROM_DIRECT_SEED, run, trials)
     if best is None and deadline.remaining() > 0.0:   # without a warm start, or after it
         best = _branch_seeds(problem, branches, run, trials)
@@ -159,9 +163,14 @@ def _coarse_stages(problem: Problem, branches: bool, guess: Solution | DirectSol
                         "no branch converged at the coarse tolerance", failed_result(trials),
                         found)
     candidate, coarse, _ = best
-    if not problem.limited:
+    if not Relaxation.of(problem, _angles(problem, coarse)).limited:
         return _Attempt(candidate, coarse, direct=found)
     return _Attempt(*_limits(problem, candidate, coarse, run, diagnostics))
+
+
+def _angles(problem: Problem, result: BVPResult) -> np.ndarray:
+    """The joint angles (m, N) rad along a BVP result."""
+    return result.y[:problem.arm.n_joints].T
 
 
 def _conclude(attempt: _Attempt, direct: DirectSolution | None, run: Settings,
@@ -300,15 +309,25 @@ def _branch_seeds(problem: Problem, branches: bool, run: Settings, trials: list[
 def _limits(problem: Problem, candidate: Pontryagin, coarse: BVPResult, run: Settings,
             diagnostics: dict) -> tuple[Pontryagin, BVPResult, str, str, BVPResult | None]:
     """The limit continuation from the free optimum: (transcription reached, its result,
-    failure kind, reason and result; '' and None where it reached the limits)."""
-    candidate, coarse, steps = limit_continuation(
-        candidate, Relaxation.of(candidate.problem), coarse, run.coarse_tol,
-        run.coarse_max_nodes, run.say)
+    failure kind, reason and result; '' and None where it reached the limits). A joint limit
+    engaged when reached that the free optimum keeps but the limited one leaves joins in a
+    second walk from the free optimum."""
+    free, free_coarse = candidate, coarse
+    target = Relaxation.of(free.problem, _angles(problem, free_coarse))
+    candidate, coarse, steps = limit_continuation(free, target, free_coarse, run.coarse_tol,
+                                                  run.coarse_max_nodes, run.say)
+    widened = Relaxation.of(free.problem, _angles(problem, coarse))
+    if coarse.success and target.joints is None and widened.joints is not None:
+        run.say("  the limited motion reaches the joint range: walking again with it")
+        target = widened
+        candidate, coarse, more = limit_continuation(free, target, free_coarse, run.coarse_tol,
+                                                     run.coarse_max_nodes, run.say)
+        steps = steps + more
     diagnostics["limit_continuation"] = steps
     if not coarse.success:
         return (candidate, coarse, Failure.LIMITS_DIVERGED,
                 "the continuation to the limits did not converge", coarse)
-    short = candidate.relaxation.limits_short_of(problem)
+    short = candidate.relaxation.limits_short_of(target)
     if short:
         reached = candidate.relaxation
         diagnostics["limits_reached"] = {"torque_limit": reached.torque_limit,

@@ -20,7 +20,8 @@ OBJECTIVES = {
     "cost": "J",
     "torque_violation_Nm": "max_i excess of |tau_i| over the arm's limit, N m",
     "speed_violation_rad_s": "max_i excess of |dtheta_i| over the arm's limit, rad/s",
-    "joint_violation_rad": "max_i excess of theta_i beyond the problem's joint limits, rad",
+    "joint_violation_rad": ("max_i excess of theta_i beyond the URDF's position range and the "
+                            "problem's joint limits, rad"),
 }
 DEFAULT_OBJECTIVES = ("peak_deflection_mm", "torque_energy", "peak_speed_rad_s")
 

@@ -5,7 +5,9 @@ treatment of each: the torque saturation's width, the speed barrier's weight and
 :class:`~.transcription.Pontryagin` uses in place of the problem's own. A continuation walks
 relaxations of one problem (weights toward their targets, limits down from the free optimum's
 peaks and then sharpened) and builds a new transcription for each step; the problem itself never
-changes. ``Relaxation.of(problem)`` is the problem's own.
+changes. ``Relaxation.of(problem)`` is the problem's own; a joint limit that engages when
+reached (the URDF's range, :class:`~pinflex.ocp.constraints.JointLimit`) is part of it only
+given the angles of a motion that reaches it (``Relaxation.of(problem, reached=theta)``).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ...ocp.constraints import JointLimit, SpeedLimit, TorqueLimit
+from ...ocp.constraints.limits import bounds_array, bounds_list
 from ...ocp.problem import Problem
 
 __all__ = ["Relaxation"]
@@ -31,10 +34,22 @@ class Relaxation:
     joints: JointLimit | None = None
 
     @classmethod
-    def of(cls, problem: Problem) -> Relaxation:
-        """The problem's own weights and limits."""
+    def of(cls, problem: Problem, reached: np.ndarray | None = None) -> Relaxation:
+        """The problem's own weights and limits. A joint limit with ``engage`` "when_reached"
+        is in force only where the joint angles ``reached`` (m, N) rad, of a motion solved
+        without it, reach it (:meth:`~pinflex.ocp.constraints.JointLimit.reached_by`): an
+        inactive constraint leaves the optimum as it is."""
         c = problem.constraints
-        return cls(dict(problem.costs.weights), c.torque, c.speed, c.joints)
+        joints = c.joints
+        if joints is not None and joints.engage == "when_reached" and (
+                reached is None or not joints.reached_by(reached)):
+            joints = None
+        return cls(dict(problem.costs.weights), c.torque, c.speed, joints)
+
+    @property
+    def limited(self) -> bool:
+        """Some limit is in force."""
+        return self.torque is not None or self.speed is not None or self.joints is not None
 
     def free(self) -> Relaxation:
         """The same without limits."""
@@ -69,10 +84,10 @@ class Relaxation:
         """The joint limits' half range (N,) rad, or None."""
         return None if self.joints is None else self.joints.half_range
 
-    def limits_short_of(self, problem: Problem) -> str:
-        """'' when these limits are the problem's own or tighter, else what they are."""
+    def limits_short_of(self, own: Relaxation) -> str:
+        """'' when these limits are those of ``own`` (the problem's, :meth:`of`) or tighter,
+        else what they are."""
         gaps = []
-        own = Relaxation.of(problem)
         for name in ("torque_limit", "speed_limit", "joint_range"):
             wanted, held = getattr(own, name), getattr(self, name)
             if wanted is not None and (held is None or np.any(held > wanted * (1.0 + 1e-9))):
@@ -84,10 +99,11 @@ class Relaxation:
         """Plain data (JSON)."""
         torque, speed, joints = self.torque, self.speed, self.joints
         return {"weights": dict(self.weights),
-                "joints": None if joints is None else {"lower": joints.lower.tolist(),
-                                                       "upper": joints.upper.tolist(),
+                "joints": None if joints is None else {"lower": bounds_list(joints.lower),
+                                                       "upper": bounds_list(joints.upper),
                                                        "barrier": joints.barrier,
-                                                       "penalty": joints.penalty},
+                                                       "penalty": joints.penalty,
+                                                       "engage": joints.engage},
                 "torque": None if torque is None else {"limit": torque.limit.tolist(),
                                                        "smoothing": torque.smoothing},
                 "speed": None if speed is None else {"limit": speed.limit.tolist(),
@@ -103,6 +119,7 @@ class Relaxation:
                                                            torque["smoothing"]),
                    None if speed is None else SpeedLimit(np.array(speed["limit"]),
                                                          speed["barrier"], speed["penalty"]),
-                   None if joints is None else JointLimit(np.array(joints["lower"]),
-                                                          np.array(joints["upper"]),
-                                                          joints["barrier"], joints["penalty"]))
+                   None if joints is None else JointLimit(
+                       bounds_array(joints["lower"], -np.inf), bounds_array(joints["upper"], np.inf),
+                       joints["barrier"], joints["penalty"], joints.get("engage", "always")))
+

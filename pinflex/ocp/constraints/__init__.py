@@ -4,11 +4,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .limits import JointLimit, SpeedLimit, TorqueLimit, limit_vector
+from .limits import (
+    JointLimit,
+    SpeedLimit,
+    TorqueLimit,
+    joint_range_of,
+    limit_vector,
+    urdf_joint_limit,
+)
 from .rigid_tip_on_path import RigidTipOnPath
 
 __all__ = ["Constraints", "JointLimit", "RigidTipOnPath", "SpeedLimit", "TorqueLimit",
-           "limit_vector"]
+           "joint_range_of", "limit_vector", "urdf_joint_limit"]
 
 
 @dataclass(frozen=True)
