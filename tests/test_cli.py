@@ -99,6 +99,20 @@ def test_model_of_a_given_file(capsys: pytest.CaptureFixture[str]) -> None:
     assert [row[1] for row in mode_rows(out)] == [round(w, 4) for w in omega]
 
 
+def test_model_shows_the_urdfs_position_range(capsys: pytest.CaptureFixture[str],
+                                              tmp_path: Path) -> None:
+    text = bundled_model("paper_arm").read_text()
+    text = text.replace('lower="-6.283185307179586" upper="6.283185307179586"',
+                        'lower="-1" upper="0.6"', 1)
+    path = tmp_path / "arm.urdf"
+    path.write_text(text.replace('<joint name="joint3" type="revolute">',
+                                 '<joint name="joint3" type="continuous">'))
+    status, out, err = run(capsys, "model", str(path))
+    assert (status, err) == (0, "")
+    rows = [line.split() for line in out.splitlines() if re.match(r"^\s+joint\d\s", line)]
+    assert [row[-1] for row in rows] == ["-1.000..0.600", "-6.283..6.283", "none"]
+
+
 def test_model_modes_option(capsys: pytest.CaptureFixture[str]) -> None:
     status, out, err = run(capsys, "model", "--modes", "4")
     assert (status, err) == (0, "")

@@ -35,6 +35,7 @@ import pinocchio as pin
 from ..errors import ConvergenceWarning, InputError, PinflexError
 from ..model.arm import FlexibleArm, bundled_model
 from ..model.description import ArmParameters, write_urdf
+from ..ocp.constraints import joint_range_of
 from ..paper.cases import CASES, FORMULATIONS
 from ..results.solution import load_solution
 from ..solvers import solve
@@ -101,8 +102,9 @@ def _describe(arm: FlexibleArm) -> str:
              f"  gravity (base frame): {np.array2string(arm.gravity, precision=4)} m/s^2",
              "",
              f"  {'joint':10s} {'link':>10s} {'mass kg':>9s} {'com x m':>9s} {'Izz@com':>10s}"
-             f" {'|tau| max':>10s} {'|dtheta| max':>12s}"]
+             f" {'|tau| max':>10s} {'|dtheta| max':>12s} {'theta range':>17s}"]
     links = {}
+    lower, upper = joint_range_of(arm)
     for frame in model.frames:
         if frame.type == pin.FrameType.BODY:
             links.setdefault(frame.parentJoint, frame.name)
@@ -111,9 +113,10 @@ def _describe(arm: FlexibleArm) -> str:
         lines.append(
             f"  {model.names[j]:10s} {links[j]:>10s} {inertia.mass:9.5f} {inertia.lever[0]:9.5f} "
             f"{inertia.inertia[2, 2]:10.6f} {arm.effort_limit[j - 1]:10.4g} "
-            f"{arm.velocity_limit[j - 1]:12.4g}")
+            f"{arm.velocity_limit[j - 1]:12.4g} {_range_text(lower[j - 1], upper[j - 1]):>17s}")
     lines += ["  (rigid bodies as Pinocchio merged them: bar and hub, on the last one the payload "
-              "at the undeformed tip; kg, m, kg m^2, N m, rad/s)", "",
+              "at the undeformed tip; kg, m, kg m^2, N m, rad/s, rad: the URDF's position range, "
+              "kept by default)", "",
               "  flexible link (clamped-free Euler-Bernoulli beam, tip mass):",
               f"    L = {beam.length:g} m, EI = {beam.flexural_rigidity:.6g} N m^2, "
               f"rho*A = {beam.mass_per_length:.6g} kg/m, beam mass = {beam.mass:.6g} kg",
@@ -131,6 +134,13 @@ def _describe(arm: FlexibleArm) -> str:
     lines += ["", f"  stretched tip sigma(0) = {np.array2string(arm.rigid_tip(theta0), precision=4)}"
               f" m, total rigid mass {sum(i.mass for i in model.inertias[1:]):.5f} kg"]
     return "\n".join(lines)
+
+
+def _range_text(lower: float, upper: float) -> str:
+    """'lower..upper' (rad), 'none' without a range; one side only: '-inf..1.000'."""
+    if not (np.isfinite(lower) or np.isfinite(upper)):
+        return "none"
+    return f"{lower:.3f}..{upper:.3f}"
 
 
 def _cmd_model(args: argparse.Namespace) -> int:
