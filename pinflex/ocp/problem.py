@@ -30,7 +30,7 @@ from ..errors import InputError
 from ..model.arm import ArmData, FlexibleArm
 from ..model.checks import positive
 from .constraints import Constraints, JointLimit, SpeedLimit, TorqueLimit, limit_vector
-from .constraints.limits import JointLimits, joint_limit
+from .constraints.limits import URDF_RANGE, JointLimits, joint_limit
 from .costs import CostSum, CostTerm
 from .ends import End
 from .paths import TipPath
@@ -229,9 +229,9 @@ class Problem:
         """The same problem with lower <= theta <= upper (rad, -inf and +inf on a joint left
         free); ``lower`` "urdf": the URDF's range (the problems' default), None: no joint
         limits."""
-        if isinstance(lower, str) or lower is None:
+        if lower is None or (isinstance(lower, str) and lower == URDF_RANGE):
             if upper is not None:
-                raise InputError(f"joint limits {lower!r} take no upper bound")
+                raise InputError(f"joint limits {lower!r} take no upper bound, got {upper!r}")
             joints: JointLimits = lower
         elif upper is None:
             raise InputError("joint limits need both lower and upper")
