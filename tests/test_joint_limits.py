@@ -18,11 +18,13 @@ from lxml import etree
 import pinflex
 from pinflex import InputError, Joints, ModelError, PointToPoint, Tip, Weights
 from pinflex.io.serialisation import problem_from_dict, problem_to_dict
-from pinflex.methods.pontryagin import Pontryagin, Relaxation
+from pinflex.methods.pontryagin import BVPResult, Pontryagin, Relaxation
 from pinflex.methods.pontryagin.barrier import JointBarrier
 from pinflex.ocp import JointLimit, joint_range_of
 from pinflex.ocp.constraints.limits import REACH_MARGIN
+from pinflex.solvers import strategy
 from pinflex.solvers.continuation import _geometric
+from pinflex.solvers.outcome import Settings
 
 UPPER = 0.6
 TWO_PI = 2.0 * np.pi
@@ -232,3 +234,38 @@ def test_bad_joint_limits_are_refused(one_mode_arm):
         PointToPoint(one_mode_arm, Tip(1.4, 0.0), goal, 3.0, joint_limits=0.5)
     with pytest.raises(InputError, match=r"\(lower, upper\)"):
         PointToPoint(one_mode_arm, Tip(1.4, 0.0), goal, 3.0, joint_limits="URDF")
+
+
+def test_a_range_reached_only_under_the_other_limits_joins_a_second_walk(monkeypatch):
+    """The free optimum keeps the URDF's range, the torque-limited one leaves it: the limits
+    are walked again from the free optimum, the range with them (the walks stubbed: this is
+    the strategy's bookkeeping, not the numbers)."""
+    problem = pinflex.paper_case(4).with_torque_limit(0.06)
+    free = Pontryagin(problem, Relaxation.of(problem).free())
+
+    def result(angle: float) -> BVPResult:
+        t = np.linspace(0.0, 3.0, 5)
+        y = np.zeros((2 * problem.n_state, t.size))
+        y[2] = angle
+        return BVPResult(True, 0, "", t, y, np.zeros(problem.n_parameters), None, 1, t.size,
+                         0.0, 0.0, 0.0, 1e-2, 0.0)
+
+    targets = []
+
+    def walk(canonical, target, start, tol, max_nodes, say):
+        targets.append((canonical, target, start))
+        reached = result(7.0 if len(targets) == 1 else 1.0)     # the first walk leaves +-2 pi
+        return canonical.relaxed(target), reached, [{"walk": len(targets)}]
+
+    monkeypatch.setattr(strategy, "limit_continuation", walk)
+    run = Settings(1e-6, 1e-2, 1000, 1000, 1, lambda line: None, 0.0)
+    diagnostics = {}
+    candidate, coarse, kind, reason, _ = strategy._limits(problem, free, result(1.0), run,
+                                                          diagnostics)
+    (first, before, start1), (second, after, start2) = targets
+    assert before.joints is None and after.joints is problem.constraints.joints
+    assert before.torque is after.torque is problem.constraints.torque
+    assert first is second is free and start1 is start2                # both from the free one
+    assert (kind, reason) == ("", "") and coarse.y[2, 0] == 1.0
+    assert candidate.relaxation.joints is problem.constraints.joints
+    assert diagnostics["limit_continuation"] == [{"walk": 1}, {"walk": 2}]
