@@ -379,3 +379,17 @@ def test_writing_without_yourdfpy_says_which_extra(monkeypatch, tmp_path, capsys
     assert main(["urdf", str(PAPER_TABLE), "-o", str(tmp_path / "arm.urdf")]) == 2
     assert "pinflex[urdf]" in capsys.readouterr().err
     assert not (tmp_path / "arm.urdf").exists()
+
+
+def test_a_tables_position_range_reaches_the_arm(tmp_path: Path) -> None:
+    from pinflex.ocp import joint_range_of
+
+    table = with_edit(with_edit(raw_table(), "limits", "lower", -1.0), "limits", "upper", 1.5)
+    path = write_urdf(ArmParameters.from_dict(table), tmp_path / "arm.urdf")
+    lower, upper = joint_range_of(pinflex.FlexibleArm.from_urdf(path))
+    assert lower.tolist() == [-1.0] * 3 and upper.tolist() == [1.5] * 3
+    with pytest.raises(ModelError, match=r"limits lower and upper go together"):
+        ArmParameters.from_dict(with_edit(raw_table(), "limits", "lower", -1.0))
+    with pytest.raises(ModelError, match=r"limits lower must be below upper"):
+        ArmParameters.from_dict(with_edit(with_edit(raw_table(), "limits", "lower", 1.0),
+                                          "limits", "upper", -1.0))

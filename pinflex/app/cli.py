@@ -4,6 +4,7 @@
                       [--formulation {constrained,elastic}]
                                          the paper's cases: solutions, figures, animations, tables
     pinflex solve PROBLEM.toml [--out DIR] [--tol T] [--time-limit S] [--no-html]
+                               [--no-joint-limits]
                                          a problem described in a TOML file (pinflex.app.problem_file)
     pinflex sweep (PROBLEM.toml | --case K) --grid w_phi=1,10,100 [--grid ...] [--points FILE.toml]
                   [--out DIR] [--tol T] [--workers N] [--restart] [--objectives a,b,c]
@@ -34,6 +35,7 @@ import pinocchio as pin
 from ..errors import ConvergenceWarning, InputError, PinflexError
 from ..model.arm import FlexibleArm, bundled_model
 from ..model.description import ArmParameters, write_urdf
+from ..ocp.constraints import joint_range_of
 from ..paper.cases import CASES, FORMULATIONS
 from ..results.solution import load_solution
 from ..solvers import solve
@@ -53,6 +55,8 @@ problem file (TOML; examples/case4.toml is the paper's case 4):
   goal_angles = [...]            optional: the goal's inverse kinematics to start from, rad
   torque_limit = 0.06            optional, N m: a number or one per joint (exact)
   speed_limit = 0.5              optional, rad/s: a number or one per joint
+  joint_limits = "urdf"          optional: the URDF's position range (the default, a hard
+                                 stop), "none", or {lower = -1.5, upper = 1.5} rad instead
   [arm]
   model = "paper_arm"            a bundled arm, or urdf = "arm.urdf" (relative to the file)
   n_modes = 2                    optional; damping_ratio, gravity = [x, y, z] optional too
@@ -69,6 +73,7 @@ elastic): the tip follows [path] rest to rest, from its start to its end
                                  "elastic": the elastic tip tracked in the cost, no constraint
   goal_angles = [...]            optional, as above
   torque_limit, speed_limit      optional, elastic only, as above
+  joint_limits                   optional, as above
   constraint_rate = 0.0          optional, constrained only: Baumgarte rate, 1/s
   regularisation = 1e-12         optional, constrained only: relative epsilon
   [path]                         exactly one of:
@@ -99,8 +104,9 @@ def _describe(arm: FlexibleArm) -> str:
              f"  gravity (base frame): {np.array2string(arm.gravity, precision=4)} m/s^2",
              "",
              f"  {'joint':10s} {'link':>10s} {'mass kg':>9s} {'com x m':>9s} {'Izz@com':>10s}"
-             f" {'|tau| max':>10s} {'|dtheta| max':>12s}"]
+             f" {'|tau| max':>10s} {'|dtheta| max':>12s} {'theta range':>17s}"]
     links = {}
+    lower, upper = joint_range_of(arm)
     for frame in model.frames:
         if frame.type == pin.FrameType.BODY:
             links.setdefault(frame.parentJoint, frame.name)
@@ -109,9 +115,10 @@ def _describe(arm: FlexibleArm) -> str:
         lines.append(
             f"  {model.names[j]:10s} {links[j]:>10s} {inertia.mass:9.5f} {inertia.lever[0]:9.5f} "
             f"{inertia.inertia[2, 2]:10.6f} {arm.effort_limit[i]:10.4g} "
-            f"{arm.velocity_limit[i]:12.4g}")
+            f"{arm.velocity_limit[i]:12.4g} {_range_text(lower[i], upper[i]):>17s}")
     lines.append("  (rigid bodies as Pinocchio merged them: bar and hub; what a flexible link "
-                 "carries rides its deformed tip; kg, m, kg m^2, N m, rad/s)")
+                 "carries rides its deformed tip; kg, m, kg m^2, N m, rad/s, rad: the URDF's "
+                 "position range, kept by default)")
     for link in arm.flexible_links:
         lines += _describe_beam(link.name, link.beam)
     theta0 = np.zeros(arm.n_joints)
@@ -136,6 +143,13 @@ def _describe_beam(name: str, beam) -> list[str]:
                      f"{omega / (2 * np.pi):9.4f} {beam.a[j]:9.5f} {beam.b[j]:9.5f} "
                      f"{beam.modal_mass[j, j]:11.5f}")
     return lines
+
+
+def _range_text(lower: float, upper: float) -> str:
+    """'lower..upper' (rad), 'none' without a range; one side only: '-inf..1.000'."""
+    if not (np.isfinite(lower) or np.isfinite(upper)):
+        return "none"
+    return f"{lower:.3f}..{upper:.3f}"
 
 
 def _cmd_model(args: argparse.Namespace) -> int:
@@ -214,6 +228,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                          f"{args.time_limit:g}")
     path = Path(args.problem)
     problem = read_problem(path)
+    if args.no_joint_limits:
+        problem = problem.with_joint_limits(None)
     print(f"{path}: {problem.describe()}")
     if args.check:
         return 0
@@ -224,6 +240,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         if args.direct:
             direct = solve_direct(problem, 100)
             print(direct.summary())
+            if notice := direct.limit_notice():
+                print(f"note: the direct solution {notice}")
             guess = direct if direct.converged else None
         solution = solve(problem, tol=args.tol, branches=not args.single_branch,
                          progress=_progress(args.quiet), guess=guess, time_limit=args.time_limit)
@@ -476,6 +494,9 @@ def _solve_verb(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--time-limit", type=float, default=TIME_LIMIT, metavar="S",
                         help=f"stop the solve after S seconds and report it as not converged "
                              f"(default {TIME_LIMIT:g})")
+    parser.add_argument("--no-joint-limits", action="store_true",
+                        help="do not keep the joint angles within the URDF's position range (or "
+                             "the file's joint_limits); a motion beyond it is still reported")
     parser.add_argument("--check", action="store_true",
                         help="read and check the file, print the problem it describes, and stop")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")

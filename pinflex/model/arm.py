@@ -190,9 +190,13 @@ class FlexibleArm:
                                      model.effortLimit[limits], np.inf)
         self.velocity_limit = np.where(model.velocityLimit[limits] > 0,
                                        model.velocityLimit[limits], np.inf)
+        #: the URDF's <limit lower upper> of each joint (N,) rad, as Pinocchio read them
+        #: (pinflex.ocp.joint_range_of says what they mean)
+        self.lower_position_limit = np.array(model.lowerPositionLimit[limits])
+        self.upper_position_limit = np.array(model.upperPositionLimit[limits])
         # a continuous joint reaches Pinocchio as a revolute one bounded by +-_UNBOUNDED
-        self.continuous = ((model.lowerPositionLimit[limits] <= -_UNBOUNDED)
-                           & (model.upperPositionLimit[limits] >= _UNBOUNDED))
+        self.continuous = ((self.lower_position_limit <= -_UNBOUNDED)
+                           & (self.upper_position_limit >= _UNBOUNDED))
         self._data = self.create_data()
 
     def _coordinate_map(self) -> np.ndarray:

@@ -17,7 +17,7 @@ URDF parsers ignore unknown elements, so the file stays valid for every other to
       <gravity xyz="0 0 -9.81"/>           <!-- optional, base frame, m/s^2; this is the default -->
     </pinflex>
 
-Conventions the URDF must follow (checked on loading, see :mod:`pinflex.model.arm`):
+Conventions the URDF must follow (checked on loading, see :mod:`pinflex.model.loading`):
 
 - each flexible link is the child of a revolute joint, the last link of the chain one of them;
   its frame has x along the beam;
@@ -131,10 +131,11 @@ class ArmParameters:
         [limits]                         # optional, written as URDF <limit effort velocity>
         effort = 0.06                    # N m
         velocity = 0.5                   # rad/s
+        # lower = -3.14, upper = 3.14    # rad, both or neither: <limit lower upper> (+-2 pi)
 
     Without ``[limits]`` the joints are written as URDF ``continuous`` joints (a ``revolute`` one
-    must state both limits); one of the two left out is written as 0, which pinflex reads as
-    "no limit".
+    must state both limits); one of effort and velocity left out is written as 0, which pinflex
+    reads as "no limit"; the position range is +-2 pi unless ``lower`` and ``upper`` say.
     """
 
     name: str
@@ -149,6 +150,8 @@ class ArmParameters:
     link_names: tuple[str, ...] = field(default=())
     flexural_rigidity: float | None = None
     payload_inertia: float = 0.0
+    position_lower: float | None = None
+    position_upper: float | None = None
 
     def __post_init__(self) -> None:
         if len(self.links) < 1:
@@ -166,6 +169,13 @@ class ArmParameters:
         for key in ("effort_limit", "velocity_limit"):
             if getattr(self, key) is not None:
                 _positive(f"limits {key}", getattr(self, key))
+        bounds = (self.position_lower, self.position_upper)
+        if (bounds[0] is None) != (bounds[1] is None):
+            raise ModelError("limits lower and upper go together (rad): give both or neither")
+        if bounds[0] is not None and not (_is_finite_number(bounds[0])
+                                          and _is_finite_number(bounds[1])
+                                          and bounds[0] < bounds[1]):
+            raise ModelError(f"limits lower must be below upper (rad), got {bounds}")
         if not (isinstance(self.gravity, tuple | list) and len(self.gravity) == 3
                 and all(map(_is_finite_number, self.gravity))):
             raise ModelError(f"gravity must be 3 finite numbers (m/s^2), got {self.gravity!r}")
@@ -252,7 +262,7 @@ class ArmParameters:
         payload = table.get("payload", {})
         _known_keys(payload, {"mass", "inertia"}, f"{source} [payload]")
         limits = table.get("limits", {})
-        _known_keys(limits, {"effort", "velocity"}, f"{source} [limits]")
+        _known_keys(limits, {"effort", "velocity", "lower", "upper"}, f"{source} [limits]")
         limit_values = {}
         for key in ("effort", "velocity"):
             if key in limits:
@@ -276,6 +286,8 @@ class ArmParameters:
             gravity=tuple(float(g) for g in gravity),
             effort_limit=limit_values.get("effort"),
             velocity_limit=limit_values.get("velocity"),
+            position_lower=_optional_number(limits, "lower", f"{source} [limits]"),
+            position_upper=_optional_number(limits, "upper", f"{source} [limits]"),
         )
 
 
@@ -360,10 +372,13 @@ def build_urdf(params: ArmParameters) -> yourdfpy.URDF:
     parent, offset = "base_link", 0.0
     # URDF's revolute joints must state effort and velocity limits; an arm without them gets
     # continuous joints (no limit at all), which pinflex reads as revolute ones.
-    limited = params.effort_limit is not None or params.velocity_limit is not None
+    limited = any(value is not None for value in (params.effort_limit, params.velocity_limit,
+                                                  params.position_lower))
+    lower, upper = ((-2.0 * math.pi, 2.0 * math.pi) if params.position_lower is None
+                    else (params.position_lower, params.position_upper))
     limit = (yourdfpy.Limit(effort=params.effort_limit or 0.0,
                             velocity=params.velocity_limit or 0.0,
-                            lower=-2.0 * math.pi, upper=2.0 * math.pi) if limited else None)
+                            lower=lower, upper=upper) if limited else None)
     joint_type = "revolute" if limited else "continuous"
     for i, (link, name) in enumerate(zip(params.links, params.link_names), start=1):
         flexible = i - 1 in params.flexible_indices
