@@ -540,3 +540,35 @@ def test_valid_arguments_after_errors_still_work(arm: FlexibleArm) -> None:
     assert np.all(np.linalg.eigvalsh(mass) > 0.0)
     ddphi, tau = arm.acceleration_control_batch(np.zeros((0, 10)), np.zeros((0, 3)))
     assert ddphi.shape == (0, 2) and tau.shape == (0, 3)
+
+
+def test_a_link_named_flexible_twice(tmp_path: Path) -> None:
+    path = edited(tmp_path, lambda root: root.find("pinflex").append(copy.deepcopy(flexible(root))))
+    expect_model_error(path, r"<pinflex> names link\(s\) link3 flexible twice")
+
+
+@pytest.mark.parametrize(("attributes", "pattern"), [
+    ({"mass": "-1", "inertia": "0"}, r"<tip_load> mass must be >= 0"),
+    ({"mass": "1"}, r"<tip_load> lacks the attribute 'inertia'"),
+    ({"mass": "1", "inertia": "nan"}, r"<tip_load>: attribute 'inertia' = 'nan' is not finite"),
+])
+def test_bad_tip_loads(tmp_path: Path, attributes: dict, pattern: str) -> None:
+    path = edited(tmp_path, lambda root: etree.SubElement(flexible(root), "tip_load", attributes))
+    expect_model_error(path, pattern)
+
+
+def test_a_given_tip_load_sets_the_modes(tmp_path: Path) -> None:
+    path = edited(tmp_path, lambda root: etree.SubElement(flexible(root), "tip_load",
+                                                          {"mass": "0.5", "inertia": "0.01"}))
+    beam = FlexibleArm.from_urdf(path).beam
+    assert (beam.tip_mass, beam.tip_inertia) == (0.5, 0.01)
+
+
+def test_geometric_stiffening_attribute(tmp_path: Path) -> None:
+    on = edited(tmp_path, lambda root: flexible(root).set("geometric_stiffening", "true"), "on.urdf")
+    assert FlexibleArm.from_urdf(on).beam.geometric_stiffening
+    assert not FlexibleArm.from_urdf(on, geometric_stiffening=False).beam.geometric_stiffening
+    bad = edited(tmp_path, lambda root: flexible(root).set("geometric_stiffening", "yes"))
+    expect_model_error(bad, r"geometric_stiffening must be 'true' or 'false', got 'yes'")
+    with pytest.raises(InputError, match=r"geometric_stiffening must be True or False"):
+        FlexibleArm.from_urdf(PAPER, geometric_stiffening="yes")

@@ -809,7 +809,10 @@ def bundled_model(name: str) -> Path:
     return path
 
 
-def load_paper_arm(n_modes: int | None = None, damping_ratio: float | None = None) -> FlexibleArm:
-    """The paper's 3-link arm (docs/model.md, section 1.4), from the bundled ``models/paper_arm.urdf``."""
+def load_paper_arm(n_modes: int | None = None, damping_ratio: float | None = None,
+                   geometric_stiffening: bool | None = None) -> FlexibleArm:
+    """The paper's 3-link arm (docs/model.md, section 1.4), from the bundled ``models/paper_arm.urdf``
+    (without geometric stiffening, as in the paper, unless asked for)."""
     return FlexibleArm.from_urdf(bundled_model("paper_arm"), n_modes=n_modes,
-                                 damping_ratio=damping_ratio)
+                                 damping_ratio=damping_ratio,
+                                 geometric_stiffening=geometric_stiffening)
