@@ -125,3 +125,13 @@ def test_a_solution_of_several_links_saves_and_loads(deluca, tmp_path):
     assert [link.beam.n_modes for link in loaded.problem.arm.flexible_links] == [2, 2]
     np.testing.assert_array_equal(loaded.deflections, solution.deflections)
     assert loaded.max_deflection == pytest.approx(np.abs(solution.deflections).max(), rel=1e-15)
+
+
+def test_a_solution_keeps_its_arms_stiffening(tmp_path):
+    arm = pinflex.load_paper_arm(n_modes=1, geometric_stiffening=True)
+    problem = pinflex.PointToPoint(arm, pinflex.Joints(0.0, 0.3, 0.2),
+                                   pinflex.Joints(0.3, 0.2, 0.1), 1.0, pinflex.Weights(1.0, 1.0, 1.0))
+    solution = pinflex.Solution.from_direct(pinflex.solve_direct(problem))
+    loaded = pinflex.load_solution(solution.save(tmp_path / "stiff.npz"))
+    assert loaded.problem.arm.beam.geometric_stiffening
+    np.testing.assert_allclose(loaded.tau, solution.tau, rtol=1e-12, atol=1e-15)

@@ -69,22 +69,26 @@ def _arm_to_dict(arm: FlexibleArm) -> dict:
 
 
 def _per_link_settings(arm: FlexibleArm) -> dict:
-    """n_modes and damping_ratio as numbers for one flexible link, as lists (chain order) for
-    several, as :meth:`FlexibleArm.from_urdf` takes them."""
-    modes = [link.beam.n_modes for link in arm.flexible_links]
-    damping = [link.beam.damping_ratio for link in arm.flexible_links]
-    if len(modes) == 1:
-        return {"n_modes": modes[0], "damping_ratio": damping[0]}
-    return {"n_modes": modes, "damping_ratio": damping}
+    """n_modes, damping_ratio and geometric_stiffening as single values for one flexible link,
+    as lists (chain order) for several, as :meth:`FlexibleArm.from_urdf` takes them."""
+    settings = {"n_modes": [link.beam.n_modes for link in arm.flexible_links],
+                "damping_ratio": [link.beam.damping_ratio for link in arm.flexible_links],
+                "geometric_stiffening": [link.beam.geometric_stiffening
+                                         for link in arm.flexible_links]}
+    if len(arm.flexible_links) == 1:
+        return {key: values[0] for key, values in settings.items()}
+    return settings
 
 
 def _arm_from_dict(arm_info: dict) -> FlexibleArm:
     """The arm, from its URDF, which must be the file described (by its SHA-256, where the
     description has one): an edited URDF is another arm, and a trajectory of the old one
     recomputed on it would be wrong without a word."""
+    # files written before geometric stiffening existed have none: the default (the URDF's)
     arm = FlexibleArm.from_urdf(arm_info["urdf"], n_modes=arm_info["n_modes"],
                                 damping_ratio=arm_info["damping_ratio"],
-                                gravity=tuple(arm_info["gravity"]))
+                                gravity=tuple(arm_info["gravity"]),
+                                geometric_stiffening=arm_info.get("geometric_stiffening"))
     expected = arm_info.get("urdf_sha256")
     if expected is not None and expected != arm.source_sha256:
         raise InputError(f"the arm's URDF {arm_info['urdf']} has changed since this was written "
