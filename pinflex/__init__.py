@@ -86,6 +86,7 @@ __all__ = [
     "TermDerivatives",
     "Tip",
     "TipPath",
+    "Validation",
     "Weights",
     "bundled_model",
     "export_html",
@@ -98,15 +99,18 @@ __all__ = [
     "solve",
     "solve_direct",
     "sweep",
+    "validate",
     "write_urdf",
 ]
 
 __version__ = "0.1.0"
 
-#: Imported on first use, so that ``import pinflex`` imports neither matplotlib nor meshcat.
+#: Imported on first use, so that ``import pinflex`` imports neither matplotlib nor meshcat (nor
+#: the validation, whose Exudyn is an optional extra).
 _LAZY = {"reproduce": "pinflex.paper.reproduction", "sweep": "pinflex.app.sweeps",
          "SweepResult": "pinflex.app.sweeps", "export_html": "pinflex.viz.visualisation",
-         "read_problem": "pinflex.app.problem_file"}
+         "read_problem": "pinflex.app.problem_file", "validate": "pinflex.validation",
+         "Validation": "pinflex.validation"}
 
 
 def __getattr__(name: str) -> object:

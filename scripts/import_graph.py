@@ -19,7 +19,8 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parent.parent / "pinflex"
 
 #: The layers, lowest first: each may import only the ones before it.
-LAYERS = ("errors", "model", "ocp", "io", "methods", "results", "solvers", "viz", "paper", "app")
+LAYERS = ("errors", "model", "ocp", "io", "methods", "results", "solvers", "viz", "validation",
+          "paper", "app")
 #: Modules outside the layers: the package's front door and its stand-ins for 0.1's paths.
 OUTSIDE = ("__init__", "__main__", "_compat")
 

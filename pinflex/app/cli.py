@@ -1,7 +1,7 @@
 """The ``pinflex`` command line.
 
     pinflex reproduce [--out DIR] [--cases 1,2,...] [--tol T] [--modes M] [--no-html]
-                      [--formulation {constrained,elastic}]
+                      [--formulation {constrained,elastic}] [--validate]
                                          the paper's cases: solutions, figures, animations, tables
     pinflex solve PROBLEM.toml [--out DIR] [--tol T] [--time-limit S] [--no-html]
                                          a problem described in a TOML file (pinflex.app.problem_file)
@@ -10,6 +10,9 @@
                                          solve a problem over a grid of weights: measures, Pareto set
     pinflex animate SOLUTION [-o OUT.html] [--magnification X] [--fps F]
                                          a saved solution as an HTML animation
+    pinflex validate SOLUTION [--out DIR] [--modes M,..] [--elements 8,16,..] [--step S]
+                     [--window S] [--tolerance X]
+                                         its joint motion replayed on Exudyn's exact beam
     pinflex model [URDF] [--modes M]     the arm's joints, masses, beam data and frequencies
     pinflex urdf PARAMS.toml [-o OUT]    write an arm's URDF from a parameter table
 
@@ -35,7 +38,7 @@ from ..errors import ConvergenceWarning, InputError, PinflexError
 from ..model.arm import FlexibleArm, bundled_model
 from ..model.description import ArmParameters, write_urdf
 from ..paper.cases import CASES, FORMULATIONS
-from ..results.solution import load_solution
+from ..results.solution import load_solution, npz_path
 from ..solvers import solve
 from ..solvers.direct import solve_direct
 from ..solvers.strategy import TIME_LIMIT
@@ -177,7 +180,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         warnings.simplefilter("ignore", ConvergenceWarning)  # said below, once per case
         results = reproduce(args.out, cases=args.cases, tol=args.tol, html=not args.no_html,
                             progress=_progress(args.quiet), n_modes=args.modes,
-                            magnification=args.magnification, formulation=args.formulation)
+                            magnification=args.magnification, formulation=args.formulation,
+                            validate=args.validate)
     for entry in results["cases"]:
         k, status = entry["case"], entry["status"]
         if "metrics" in entry:
@@ -189,13 +193,30 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
                   f"({entry['seconds']:.1f} s)")
         else:
             print(f"case {k}: {status} ({' '.join(entry['reason'].split())})")
+    failed = _validation_summary(results.get("validation") or {})
     out = Path(args.out)
     print(f"wrote {out / 'results.md'} and {out / 'results.json'} ({results['seconds']:.1f} s)")
     for entry in results["cases"]:
         if entry["case"] in results["not_converged"]:
             print(f"pinflex reproduce: case {entry['case']} did not converge: "
                   f"{' '.join(entry['reason'].split())}", file=sys.stderr)
-    return 0 if results["converged"] else 1
+    for k in failed:
+        found = results["validation"][k]
+        print(f"pinflex reproduce: the validation of case {k}: {found['status']}: "
+              f"{found['message']}", file=sys.stderr)
+    return 0 if results["converged"] and not failed else 1
+
+
+def _validation_summary(found: dict) -> list[int]:
+    """One line per validated case and model on stdout; the cases whose validation is not ok."""
+    for k, v in found.items():
+        ref = v["reference"]
+        for model in v["models"]:
+            print(f"case {k} on Exudyn ({ref['elements']} elements, step {ref['step_s']:g} s): "
+                  f"peak {ref['peak_mm']:.4f} mm, {model['model']} {model['peak_mm']:.4f} mm, "
+                  f"largest difference {model['max_difference_percent_of_peak']:.3f} % of the "
+                  f"peak, residual {ref['residual_mm']:.4f} / {model['residual_mm']:.4f} mm")
+    return [k for k, v in found.items() if v["status"] != "ok"]
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
@@ -375,6 +396,54 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _loaded(path: Path):
+    """A saved solution, or an :class:`InputError` saying the file is not one."""
+    try:
+        return load_solution(path)
+    except (KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, PinflexError):
+            raise
+        raise InputError(f"{path} is not a pinflex solution (or of another version): "
+                         f"{type(exc).__name__}: {exc}") from None
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from ..validation import validate
+    from ..validation.exudyn_replay import import_exudyn
+
+    import_exudyn()    # before reading anything: the one-line install hint
+    for name in ("step", "tolerance", "window"):
+        value = getattr(args, name)
+        if value is not None and not (np.isfinite(value) and value > 0.0):
+            raise InputError(f"--{name} must be a positive number, got {value:g}")
+    path = Path(args.solution)
+    solution = _loaded(path)
+    stem = Path(npz_path(path)).stem
+    out = _folder(Path(args.out) if args.out else path.parent)
+    validation = validate(solution, modes=args.modes, elements=args.elements, step=args.step,
+                          tolerance=args.tolerance, window=args.window, label=stem)
+    out.mkdir(parents=True, exist_ok=True)   # checked writable above, which leaves no folder
+    written = validation.save(out / f"{stem}_validation")
+    print(validation.table())
+    print(f"wrote {', '.join(str(p) for p in written)} ({validation.wall:.1f} s)")
+    if validation.status != "ok":
+        print(f"pinflex validate: {validation.status}: {validation.message}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _number_list(text: str) -> list[int]:
+    """'2,6': positive whole numbers."""
+    try:
+        numbers = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        numbers = []
+    if not numbers or min(numbers) < 1:
+        raise argparse.ArgumentTypeError(f"not a list of positive whole numbers: {text!r} "
+                                         "(e.g. 6 or 4,6)")
+    return numbers
+
+
 def _case_list(text: str) -> tuple[int, ...]:
     """'1,2,4' or '1-4,6': the paper's case numbers, in order."""
     cases: list[int] = []
@@ -431,6 +500,9 @@ def _reproduce_verb(sub: argparse._SubParsersAction) -> None:
                              "'elastic' (the elastic tip tracked in the cost, no constraint); "
                              "default constrained")
     parser.add_argument("--no-html", action="store_true", help="write no HTML animations")
+    parser.add_argument("--validate", action="store_true",
+                        help="replay cases 2, 4 and 8 on Exudyn's geometrically exact beam after "
+                             "solving (pip install 'pinflex[validate]'; see 'pinflex validate')")
     parser.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
                         help=f"deflection magnification in the animations (default "
                              f"{DEFAULT_MAGNIFICATION:g})")
@@ -531,6 +603,37 @@ def _animate_verb(sub: argparse._SubParsersAction) -> None:
     parser.set_defaults(run=_cmd_animate)
 
 
+def _validate_verb(sub: argparse._SubParsersAction) -> None:
+    """``pinflex validate``."""
+    from ..validation.validation import ELEMENTS, STEP, TOLERANCE
+
+    parser = sub.add_parser(
+        "validate", help="replay a saved solution's joint motion on Exudyn's exact beam",
+        description="Replay the joint motion of a saved solution on an independent, geometrically "
+                    "exact model of the flexible link (Exudyn's ANCF cable; pip install "
+                    "'pinflex[validate]'), the joints held after the end for a window, and compare "
+                    "the tip deflection (the tip's offset at right angles to the undeformed link): "
+                    "the peak, the largest difference relative to the peak, the residual vibration "
+                    "after the end. Writes <name>_validation.json and .png. Exit status 1 if "
+                    "Exudyn's solver failed or did not converge, 2 for an error in the input.")
+    parser.add_argument("solution", metavar="SOLUTION[.npz|.json]", help="the saved solution")
+    parser.add_argument("--out", metavar="DIR", help="folder to write (default: the solution's)")
+    parser.add_argument("--modes", type=_number_list, default=[], metavar="M,..",
+                        help="also replay the motion on the same arm with M assumed modes")
+    parser.add_argument("--elements", type=_number_list, default=list(ELEMENTS), metavar="N,..",
+                        help=f"the element counts to refine through (default "
+                             f"{','.join(map(str, ELEMENTS))})")
+    parser.add_argument("--step", type=float, default=STEP, metavar="S",
+                        help=f"Exudyn's first time step, halved until converged (default {STEP:g})")
+    parser.add_argument("--tolerance", type=float, default=TOLERANCE, metavar="X",
+                        help=f"the change relative to the peak that ends a refinement (default "
+                             f"{TOLERANCE:g})")
+    parser.add_argument("--window", type=float, default=None, metavar="S",
+                        help="seconds after the end with the joints held (default: two periods "
+                             "of the first mode, at least 2)")
+    parser.set_defaults(run=_cmd_validate)
+
+
 def _model_verb(sub: argparse._SubParsersAction) -> None:
     """``pinflex model``."""
     parser = sub.add_parser("model", help="print an arm's joints, masses, beam data and frequencies",
@@ -554,7 +657,8 @@ def _urdf_verb(sub: argparse._SubParsersAction) -> None:
 
 
 #: The verbs, each adding its subcommand and options, in the order --help lists them.
-VERBS = (_reproduce_verb, _solve_verb, _sweep_verb, _animate_verb, _model_verb, _urdf_verb)
+VERBS = (_reproduce_verb, _solve_verb, _sweep_verb, _animate_verb, _validate_verb, _model_verb,
+         _urdf_verb)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -9,7 +9,10 @@
 - ``results.json``: the settings, and per case its status, metrics (``Solution.metrics``, with
   the signed range of the deflection, its mean |delta| and the time of its first peak), the
   paper's figures (docs/model.md, section 9), times and files: the dict :func:`reproduce` returns;
-- ``results.md``: a table of pinflex's figures beside the paper's, case by case.
+- ``results.md``: a table of pinflex's figures beside the paper's, case by case;
+- with ``validate``, ``validation/case<k>_validation.json`` and ``.png`` for the cases of
+  :data:`VALIDATED` (:func:`pinflex.validation.validate`: the joint motion replayed on Exudyn's
+  geometrically exact beam), their numbers under ``results["validation"]`` and in results.md.
 
 The path cases 5-8 are solved in one ``formulation``: ``"constrained"``, the paper's (the rigid
 tip held on the path, :class:`pinflex.PathConstrained`, from 0.05 rad along the arc since its
@@ -34,13 +37,15 @@ from ..model.arm import load_paper_arm
 from ..model.checks import fraction, positive
 from ..results.solution import json_value
 from ..solvers import solve
+from ..validation import validate as validate_solution
+from ..validation.exudyn_replay import import_exudyn
 from ..viz.plots import save_figures
 from ..viz.visualisation import export_html
 from .cases import CASES, FORMULATIONS, PAPER_START_NUDGE, TRACKING_LIMIT_MM, paper_case
 from .notes import end_layer_measures
 from .notes import notes as differences
 
-__all__ = ["CASES", "FORMULATIONS", "GROUPS", "PAPER", "PATH_CASES", "reproduce"]
+__all__ = ["CASES", "FORMULATIONS", "GROUPS", "PAPER", "PATH_CASES", "VALIDATED", "reproduce"]
 
 #: The cases whose figures are overlaid, in their order.
 GROUPS = ((1, 2, 3, 4), (5, 6, 7, 8))
@@ -50,6 +55,8 @@ PATH_CASES = GROUPS[1]
 #: torque and speed in example 1, torque and tracking error in example 2.
 PAPER_TORQUE_LIMIT, PAPER_SPEED_LIMIT, PAPER_TRACKING_LIMIT_MM = 0.06, 0.5, TRACKING_LIMIT_MM
 _TRACKING_LIMIT_M = 1e-3 * TRACKING_LIMIT_MM   # the bound drawn in the figures, m
+#: The cases ``reproduce(validate=True)`` replays on Exudyn's beam (issue 14): one of each kind.
+VALIDATED = (2, 4, 8)
 #: A solved case's status by whether it converged.
 _STATUS = {True: "converged", False: "not converged"}
 
@@ -83,7 +90,8 @@ Progress = Callable[[str], None]
 def reproduce(out: str | Path = "pinflex-results", cases: Iterable[int] = CASES,
               tol: float = 1e-6, html: bool = True, progress: Progress | None = None,
               n_modes: int | None = None, magnification: float = 10.0,
-              workers: int | None = None, formulation: str = "constrained") -> dict:
+              workers: int | None = None, formulation: str = "constrained",
+              validate: bool = False) -> dict:
     """Solve the paper's ``cases`` into the folder ``out`` (see the module docstring) and return
     what ``results.json`` holds.
 
@@ -97,9 +105,13 @@ def reproduce(out: str | Path = "pinflex-results", cases: Iterable[int] = CASES,
     be built as "not available"; neither stops the run. The returned dict's ``"converged"`` is
     False when any available case failed, ``"not_converged"`` lists them. results.json and
     results.md are rewritten after each case (``"complete"`` False until the end), so that an
-    interrupted run keeps the cases it finished.
+    interrupted run keeps the cases it finished. ``validate`` replays the converged cases of
+    :data:`VALIDATED` on Exudyn's beam at the end (it needs ``pip install 'pinflex[validate]'``,
+    checked first); ``results["validation"]`` holds {case: its numbers and files}.
     """
     selected = _cases(cases)
+    if validate:
+        import_exudyn()   # before hours of solving
     tol, magnification = _check_settings(formulation, tol, magnification)
     arm = load_paper_arm(n_modes=n_modes)
     out = Path(out)
@@ -113,8 +125,9 @@ def reproduce(out: str | Path = "pinflex-results", cases: Iterable[int] = CASES,
         "pinflex": _version(),
         "settings": {"cases": list(selected), "tol": tol, "n_modes": arm.n_modes,
                      "formulation": formulation, "html": bool(html),
-                     "magnification": magnification, "arm": str(arm.source)},
-        "cases": [], "overlays": {},
+                     "magnification": magnification, "arm": str(arm.source),
+                     "validate": bool(validate)},
+        "cases": [], "overlays": {}, "validation": {},
     }
     solutions = {}
     for k in selected:
@@ -124,6 +137,8 @@ def reproduce(out: str | Path = "pinflex-results", cases: Iterable[int] = CASES,
             solutions[k] = solution
         _write(out, results, begin, complete=False)  # an interrupted run keeps what it did
     results["overlays"] = _overlays(solutions, out, formulation, say)
+    if validate:
+        results["validation"] = _validations(solutions, out, say)
     _write(out, results, begin, complete=True)
     say(f"all done in {results['seconds']:.1f} s: {out / 'results.md'}")
     return results
@@ -153,6 +168,49 @@ def _overlays(solutions: dict, out: Path, formulation: str, say: Progress) -> di
                              title=_group_title(members, formulation))
         overlays[name] = {"cases": members, "figures": [_relative(p, out) for p in paths]}
     return overlays
+
+
+def _validations(solutions: dict, out: Path, say: Progress) -> dict:
+    """The converged cases of :data:`VALIDATED` replayed on Exudyn: {case: numbers, files}."""
+    found = {}
+    for k in VALIDATED:
+        if k not in solutions:
+            continue
+        say(f"case {k}: validating on Exudyn's beam (elements and step refined)")
+        validation = validate_solution(solutions[k], label=f"case {k}")
+        try:
+            (out / "validation").mkdir(exist_ok=True)
+            files = validation.save(out / "validation" / f"case{k}_validation")
+        except OSError as exc:
+            raise InputError(f"cannot write the validation in {out}: "
+                             f"{exc.strerror or exc}") from None
+        found[k] = dict(validation.to_json(), files=[_relative(p, out) for p in files])
+        say(validation.table())
+    return found
+
+
+def _validation_lines(results: dict) -> list[str]:
+    """results.md's section on the validation, if any."""
+    found = results.get("validation") or {}
+    if not found:
+        return []
+    lines = ["", "## Validation: the joint motion replayed on Exudyn's geometrically exact beam",
+             "", "delta, the tip's offset at right angles to the undeformed link; the largest "
+             "difference on [0, T] relative to Exudyn's peak; the residual vibration after T "
+             "(joints held), half its peak-to-peak.", "",
+             "| case | status | Exudyn elements, step s | Exudyn peak mm | pinflex peak mm | "
+             "max difference % of peak | residual mm, Exudyn / pinflex |", "|---|---|---|---|---|---|---|"]
+    for k, v in found.items():
+        ref = v["reference"]
+        if not ref:
+            lines.append(f"| {k} | {v['status']}: {v['message']} | | | | | |")
+            continue
+        for model in v["models"]:
+            lines.append(f"| {k} | {v['status']} | {ref['elements']}, {ref['step_s']:g} | "
+                         f"{ref['peak_mm']:.4f} | {model['peak_mm']:.4f} | "
+                         f"{model['max_difference_percent_of_peak']:.3f} | "
+                         f"{ref['residual_mm']:.4f} / {model['residual_mm']:.4f} |")
+    return lines
 
 
 def _write(out: Path, results: dict, begin: float, complete: bool) -> None:
@@ -360,6 +418,7 @@ def results_markdown(results: dict) -> str:
         lines += ["", "## Why pinflex's figures differ from the paper's", "",
                   *(f"- {note}" for note in explained),
                   "", "docs/results.md argues each at length."]
+    lines += _validation_lines(results)
     lines += ["", "## Files", ""]
     for entry in results["cases"]:
         files = entry.get("files")
