@@ -481,3 +481,27 @@ def test_results_md_explains_end_layers_and_one_problem_from_the_runs_figures() 
     for entry in cases:
         entry["status"] = "not converged"
     assert notes.notes(results) == []                                  # nothing to explain
+
+
+def test_reproduce_validate_replays_the_validated_cases_on_exudyn(
+        stand_in: dict[int, str], drawn: list[dict], tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("exudyn")
+    real = reproduction.validate_solution
+
+    def coarse(solution, label=""):   # the reference refined coarsely: a second, not ten
+        return real(solution, elements=(4, 8), step=4e-3, tolerance=0.05, window=1.0, label=label)
+
+    monkeypatch.setattr(reproduction, "validate_solution", coarse)
+    status = main(["reproduce", "--out", str(tmp_path), "--cases", "1,4", "--modes", "1",
+                   "--no-html", "--quiet", "--validate"])
+    out = capsys.readouterr().out
+    assert status == 0
+    found = json.loads((tmp_path / "results.json").read_text())["validation"]
+    assert list(found) == ["4"]                     # case 1 is not one of VALIDATED
+    assert found["4"]["files"] == ["validation/case4_validation.json",
+                                   "validation/case4_validation.png"]
+    assert (tmp_path / "validation" / "case4_validation.png").stat().st_size > 0
+    peak = found["4"]["models"][0]["peak_mm"]
+    assert f"pinflex solution, 1 modes {peak:.4f} mm" in out
+    assert "## Validation: the joint motion replayed" in (tmp_path / "results.md").read_text()

@@ -93,6 +93,7 @@ class Validation:
                 "elements": self.reference.elements, "step_s": self.reference.step,
                 "peak_mm": 1e3 * float(np.max(np.abs(delta[motion]))),
                 "residual_mm": 1e3 * _residual(t, delta, self.duration),
+                "last_change_percent_of_peak": _percent(self.refinement[-1].get("change")),
                 "wall_s": self.reference.wall}
 
     def to_json(self) -> dict:
@@ -111,6 +112,9 @@ class Validation:
         if not ref:
             return lines[0]
         exudyn = f"Exudyn, {ref['elements']} elements, h {ref['step_s']:g} s"
+        if ref["last_change_percent_of_peak"] is not None:
+            lines[0] += (f"; the reference's last refinement moved it by "
+                         f"{ref['last_change_percent_of_peak']:.3f} % of its peak")
         lines += [f"  {'model':34s} {'peak mm':>9s} {'max diff % of peak':>19s} "
                   f"{'residual mm':>12s}",
                   f"  {exudyn:34s} {ref['peak_mm']:9.4f} {'':>19s} {ref['residual_mm']:12.5f}"]
@@ -132,6 +136,10 @@ class Validation:
         return save_validation(self, stem)
 
 
+def _percent(fraction: float | None) -> float | None:
+    return None if fraction is None else 100.0 * fraction
+
+
 def _residual(t: np.ndarray, delta: np.ndarray, end: float) -> float:
     """Half the peak-to-peak of delta after ``end``, m (0 without samples there)."""
     after = delta[t > end + 1e-9]
@@ -151,6 +159,8 @@ def validate(solution, modes: Iterable[int] = (), elements: Sequence[int] = ELEM
     """
     import_exudyn()
     begin = time.perf_counter()
+    if not all(hasattr(solution, name) for name in ("problem", "t", "x", "u", "delta")):
+        raise InputError(f"validate needs a pinflex Solution, got {type(solution).__name__}")
     arm = solution.problem.arm
     modes = [count(m, "modes") for m in modes]
     elements = [count(n, "elements", minimum=2) for n in elements]
