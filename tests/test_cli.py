@@ -225,7 +225,7 @@ def test_reproduce_results_json_has_the_metrics(reproduced: tuple[Path, int, str
     assert results["settings"] == {"cases": [4], "tol": 1e-3, "n_modes": 1,
                                    "formulation": "constrained", "html": True,
                                    "magnification": 10.0,
-                                   "arm": str(bundled_model("paper_arm"))}
+                                   "arm": str(bundled_model("paper_arm")), "validate": False}
     (entry,) = results["cases"]
     assert entry["case"] == 4 and entry["status"] == "converged"
     assert entry["weights"] == {"w_phi": 50.0, "w_tau": 1.0, "w_v": 50.0}

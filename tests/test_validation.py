@@ -144,3 +144,21 @@ def test_the_validate_verb_refuses_bad_options(exudyn_replay, option, tmp_path, 
     except SystemExit as exc:    # argparse's own refusal
         status = exc.code
     assert status == 2 and len(capsys.readouterr().err.splitlines()) == 1
+
+
+def test_a_solver_that_fails_is_a_result_not_an_error(exudyn_replay, solution, monkeypatch):
+    real = exudyn_replay._settings
+
+    def impossible(*args):     # a Newton tolerance no iteration meets
+        settings = real(*args)
+        settings.timeIntegration.newton.relativeTolerance = 1e-300
+        settings.timeIntegration.newton.absoluteTolerance = 1e-300
+        return settings
+
+    monkeypatch.setattr(exudyn_replay, "_settings", impossible)
+    validation = pinflex.validate(solution, elements=(4,), step=4e-3, window=1.0)
+    assert validation.status == "failed"
+    assert validation.message.startswith("Exudyn's solver failed (4 elements, step 0.004 s)")
+    assert validation.columns == [] and validation.to_json()["reference"] == {}
+    assert validation.refinement == [{"elements": 4, "step_s": 4e-3, "status": "failed",
+                                      "wall_s": validation.refinement[0]["wall_s"]}]

@@ -67,8 +67,10 @@ class Column:
 class Validation:
     """What :func:`validate` found. ``status``: "ok", "not converged" (the reference did not
     settle within the element counts or steps given: its numbers are the finest run's) or
-    "failed" (Exudyn's solver failed: ``message``; no columns). ``reference``: the run used;
-    ``refinement``: one record per run (elements, step s, change relative to the peak, wall s)."""
+    "failed" (Exudyn's solver failed: ``message``; the columns compare the last run that
+    succeeded at the finest element count, and there are none if it failed there).
+    ``reference``: the run used; ``refinement``: one record per run (elements, step s, change
+    relative to the peak, wall s)."""
 
     status: str
     message: str
@@ -162,7 +164,7 @@ def validate(solution, modes: Iterable[int] = (), elements: Sequence[int] = ELEM
     if not all(hasattr(solution, name) for name in ("problem", "t", "x", "u", "delta")):
         raise InputError(f"validate needs a pinflex Solution, got {type(solution).__name__}")
     arm = solution.problem.arm
-    modes = [count(m, "modes") for m in modes]
+    modes = [count(m, "modes") for m in ([modes] if isinstance(modes, int) else modes)]
     elements = [count(n, "elements", minimum=2) for n in elements]
     if not elements or sorted(set(elements)) != list(elements):
         raise InputError(f"elements must be increasing element counts, got {elements!r}")
