@@ -16,7 +16,7 @@ import pytest
 import pinflex
 from pinflex.app import cli
 from pinflex.validation.motion import JointMotion
-from pinflex.validation.pinflex_replay import held_deflection
+from pinflex.validation.pinflex_replay import held_deflection, replay_deflection
 
 
 def _gravity_arm(g: float, damping_ratio: float = 0.0, alpha: float = 0.0) -> pinflex.FlexibleArm:
@@ -162,3 +162,10 @@ def test_a_solver_that_fails_is_a_result_not_an_error(exudyn_replay, solution, m
     assert validation.columns == [] and validation.to_json()["reference"] == {}
     assert validation.refinement == [{"elements": 4, "step_s": 4e-3, "status": "failed",
                                       "wall_s": validation.refinement[0]["wall_s"]}]
+
+
+def test_replaying_the_joint_motion_on_pinflex_gives_the_solutions_deflection(solution):
+    # the quintic joint motion and the modal rows integrated under it: the solution's own delta
+    motion = JointMotion(solution.t, solution.theta, solution.dtheta, solution.u)
+    delta = replay_deflection(solution.problem.arm, motion, solution.t)
+    assert np.max(np.abs(delta - solution.delta)) < 1e-5 * solution.max_deflection

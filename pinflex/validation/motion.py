@@ -53,6 +53,8 @@ class JointMotion:
         if t.ndim != 1 or len(t) < 2 or not np.all(np.diff(t[keep]) > 0.0):
             raise InputError("a joint motion needs at least two increasing instants")
         self.start, self.end = float(t[0]), float(t[-1])
+        #: the samples' instants: theta is a polynomial between them (and constant after the end)
+        self.knots = t[keep].copy()
         samples = [np.asarray(a, dtype=float)[keep] for a in (theta, dtheta, ddtheta)]
         if not all(np.isfinite(a).all() for a in samples):
             raise InputError("the joint motion holds a value that is not finite")

@@ -11,6 +11,7 @@ eigenvectors, or expm where they are close to parallel).
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -62,11 +63,21 @@ def replay_deflection(arm: FlexibleArm, motion: JointMotion, t: np.ndarray,
         return np.concatenate([y[nm:], arm.acceleration_control(state, ddtheta[0])[0]])
 
     t = np.asarray(t, dtype=float)
-    result = solve_ivp(rhs, (motion.start, float(t[-1])), np.zeros(2 * nm), method="DOP853",
-                       t_eval=t, rtol=rtol, atol=atol)
-    if not result.success:
-        raise PinflexError(f"the {nm}-mode replay failed: {result.message}")
-    return result.y[:nm].sum(axis=0)
+    # one integration per interval between the samples, where theta is one polynomial: across
+    # a sample its third derivative jumps, which an 8th-order method meets by tiny steps
+    bounds = np.unique(np.concatenate([motion.knots[motion.knots < t[-1]], [t[-1]]]))
+    y, found = np.zeros(2 * nm), np.empty(len(t))
+    for a, b in itertools.pairwise(bounds):
+        inside = (t >= a) & ((t < b) | (b == bounds[-1]))
+        result = solve_ivp(rhs, (a, b), y, method="DOP853", t_eval=t[inside], rtol=rtol,
+                           atol=atol, dense_output=True)
+        if not result.success:
+            raise PinflexError(f"the {nm}-mode replay failed: {result.message}")
+        if inside.any():
+            found[inside] = np.asarray(result.y)[:nm].sum(axis=0)
+        y = result.sol(b)
+    found[t <= bounds[0]] = 0.0
+    return found
 
 
 def arm_with_modes(arm: FlexibleArm, n_modes: int) -> FlexibleArm:
