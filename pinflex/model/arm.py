@@ -639,14 +639,16 @@ class FlexibleArm:
                 pin.computeForwardKinematicsDerivatives(model, d, qp[k], vp[k], ap[k])
             else:
                 pin.forwardKinematics(model, d, qp[k], vp[k], ap[k])
+            # a flexible link's frame is its joint's (checked on loading): the joint's LOCAL
+            # motion is the frame's, without the frame's placement computed
             for link, raw in zip(self.flexible_links, raws):
+                joint = link.pin_joint
                 if derivatives:
                     # (6, nv_p) matrices: nv_p >= 3 (a joint and a tip's two), never a vector
                     (raw.v_dq[k], raw.a_dq[k], raw.a_dv[k],
-                     raw.jacobian[k]) = pin.getFrameAccelerationDerivatives(model, d, link.frame,
-                                                                            local)
-                raw.velocity[k] = pin.getFrameVelocity(model, d, link.frame, local).vector
-                raw.acceleration[k] = pin.getFrameAcceleration(model, d, link.frame, local).vector
+                     raw.jacobian[k]) = pin.getJointAccelerationDerivatives(model, d, joint, local)
+                raw.velocity[k] = d.v[joint].vector
+                raw.acceleration[k] = d.a[joint].vector
                 if raw.rotation is not None:
                     raw.rotation[k] = d.oMi[link.pin_joint].rotation
         return raws
