@@ -361,6 +361,19 @@ def _material(name: str, rgba: tuple[float, ...]) -> yourdfpy.Material:
     return yourdfpy.Material(name=name, color=yourdfpy.Color(rgba=np.array(rgba)))
 
 
+def _joint_limit(params: ArmParameters) -> yourdfpy.Limit | None:
+    """Every joint's ``<limit>``: URDF's revolute joints must state effort and velocity limits;
+    an arm without any limit gets continuous joints (none at all), which pinflex reads as
+    revolute ones. The position range is +-2 pi unless the table gives one."""
+    if all(value is None for value in (params.effort_limit, params.velocity_limit,
+                                       params.position_lower)):
+        return None
+    lower, upper = ((-2.0 * math.pi, 2.0 * math.pi) if params.position_lower is None
+                    else (params.position_lower, params.position_upper))
+    return _yourdfpy().Limit(effort=params.effort_limit or 0.0,
+                             velocity=params.velocity_limit or 0.0, lower=lower, upper=upper)
+
+
 def build_urdf(params: ArmParameters) -> yourdfpy.URDF:
     """The arm as a yourdfpy URDF (without the ``<pinflex>`` element, which yourdfpy cannot hold)."""
     yourdfpy = _yourdfpy()
@@ -370,16 +383,8 @@ def build_urdf(params: ArmParameters) -> yourdfpy.URDF:
         material=_material("hub", _HUB_COLOUR))])]
     joints = []
     parent, offset = "base_link", 0.0
-    # URDF's revolute joints must state effort and velocity limits; an arm without them gets
-    # continuous joints (no limit at all), which pinflex reads as revolute ones.
-    limited = any(value is not None for value in (params.effort_limit, params.velocity_limit,
-                                                  params.position_lower))
-    lower, upper = ((-2.0 * math.pi, 2.0 * math.pi) if params.position_lower is None
-                    else (params.position_lower, params.position_upper))
-    limit = (yourdfpy.Limit(effort=params.effort_limit or 0.0,
-                            velocity=params.velocity_limit or 0.0,
-                            lower=lower, upper=upper) if limited else None)
-    joint_type = "revolute" if limited else "continuous"
+    limit = _joint_limit(params)
+    joint_type = "continuous" if limit is None else "revolute"
     for i, (link, name) in enumerate(zip(params.links, params.link_names), start=1):
         flexible = i - 1 in params.flexible_indices
         joints.append(yourdfpy.Joint(
