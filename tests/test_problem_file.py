@@ -107,7 +107,7 @@ def test_not_utf8(tmp_path: Path) -> None:
 @pytest.mark.parametrize(("change", "message"), [
     (("duration = 2.0", "duration = 2.0\ncolour = 'red'"),
      "unknown key 'colour' (allowed: kind, arm, start, goal, duration, weights, goal_angles, "
-     "torque_limit, speed_limit)"),
+     "torque_limit, speed_limit, deflection_measure)"),
     (("w_v = 3.0", "w_v = 3.0\nw_e = 1.0\nw_x = 2"),
      "unknown keys 'w_e', 'w_x' in [weights] (allowed: w_phi, w_tau, w_v)"),
     (("n_modes = 1", "n_modes = 1\nmodes = 2"),
@@ -137,7 +137,7 @@ def test_not_utf8(tmp_path: Path) -> None:
     (("w_tau = 2.0", "w_tau = 0.0"), "w_tau must be > 0"),
     (("duration = 2.0", "duration = 2.0\n[path]\npaper = true"),
      "unknown key 'path' (allowed: kind, arm, start, goal, duration, weights, goal_angles, "
-     "torque_limit, speed_limit); a path problem needs kind = \"path\""),
+     "torque_limit, speed_limit, deflection_measure); a path problem needs kind = \"path\""),
     (("duration = 2.0", "kind = 'circle'\nduration = 2.0"),
      "unknown kind 'circle' (supported: point_to_point, path)"),
 ])
@@ -325,8 +325,8 @@ def test_samples_duration_must_be_the_last_time(tmp_path: Path) -> None:
 @pytest.mark.parametrize(("change", "message"), [
     (("duration = 2.0", "duration = 2.0\nstart = {tip = [1.4, 0.0]}"),
      "unknown key 'start' (allowed: kind, arm, path, duration, formulation, weights, goal_angles, "
-     "torque_limit, speed_limit, constraint_rate, regularisation); a path problem starts and ends "
-     "where its [path] does"),
+     "torque_limit, speed_limit, constraint_rate, regularisation, deflection_measure); a path "
+     "problem starts and ends where its [path] does"),
     (("duration = 2.0", "duration = 2.0\ntorque_limit = 0.06"),
      "'torque_limit' is for formulation = \"elastic\" only: the constrained formulation (the rigid "
      "tip held on the path) takes no torque or speed limits"),

@@ -9,6 +9,8 @@ A point-to-point problem (the paper's case 4, ``examples/case4.toml``)::
     # goal_angles = [-0.52, 0.21, 0.75]   # optional: the goal's inverse kinematics to start from
     # torque_limit = 0.06            # optional, N m: one number or one per joint, enforced exactly
     # speed_limit = 0.5              # optional, rad/s: one number or one per joint
+    # deflection_measure = "dynamic" # optional: what w_phi weighs under in-plane gravity,
+                                     # "dynamic" (delta less its static value) or "total" (delta)
 
     [arm]
     model = "paper_arm"              # a bundled arm, or urdf = "my_arm.urdf" (relative to this file)
@@ -35,6 +37,7 @@ and end the path's own::
     # speed_limit = 0.5              # optional, elastic only: rad/s, a number or one per joint
     # constraint_rate = 0.0          # optional, constrained only: Baumgarte rate omega_c, 1/s
     # regularisation = 1e-12         # optional, constrained only: epsilon, relative
+    # deflection_measure = "dynamic" # optional: as for point to point
 
     [path]                           # exactly one of:
     paper = true                     # the paper's arc (pinflex.paper.cases.paper_path), with
@@ -84,6 +87,7 @@ from ..ocp import (
     Tip,
     Weights,
 )
+from ..ocp.costs.deflection import DEFLECTION_MEASURES
 from ..ocp.paths import CircularArc, SampledPath, TipPath
 from ..paper.cases import PAPER_START_NUDGE, paper_path
 
@@ -277,6 +281,19 @@ def _goal_angles(reader: _Reader, document: dict, n_joints: int) -> list[float] 
             if "goal_angles" in document else None)
 
 
+def _deflection_measure(reader: _Reader, document: dict) -> dict:
+    """``deflection_measure`` (:class:`pinflex.ocp.costs.TipDeflection`), where the file gives
+    one, as the problem's keyword."""
+    if "deflection_measure" not in document:
+        return {}
+    measure = reader.string(document, "deflection_measure")
+    if measure not in DEFLECTION_MEASURES:
+        raise InputError(f"{reader.source}: 'deflection_measure' must be one of "
+                         f"{list(DEFLECTION_MEASURES)} (delta less its static value under "
+                         f"gravity, or delta), got {measure!r}")
+    return {"deflection_measure": measure}
+
+
 def _point_to_point(reader: _Reader, document: dict) -> PointToPoint:
     reader.keys(document, _POINT_TO_POINT_KEYS,
                 required=("arm", "start", "goal", "duration", "weights"),
@@ -291,11 +308,12 @@ def _point_to_point(reader: _Reader, document: dict) -> PointToPoint:
     return PointToPoint(arm, start, goal, duration, weights,
                         goal_angles=_goal_angles(reader, document, arm.n_joints),
                         torque_limit=reader.limit(document, "torque_limit", arm.n_joints, "N m"),
-                        speed_limit=reader.limit(document, "speed_limit", arm.n_joints, "rad/s"))
+                        speed_limit=reader.limit(document, "speed_limit", arm.n_joints, "rad/s"),
+                        **_deflection_measure(reader, document))
 
 
 _POINT_TO_POINT_KEYS = ("kind", "arm", "start", "goal", "duration", "weights", "goal_angles",
-                        "torque_limit", "speed_limit")
+                        "torque_limit", "speed_limit", "deflection_measure")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -308,7 +326,8 @@ FORMULATIONS = {
     "elastic": "the elastic tip tracked in the cost, no constraint (PathTracking)",
 }
 _PATH_KEYS = ("kind", "arm", "path", "duration", "formulation", "weights", "goal_angles",
-              "torque_limit", "speed_limit", "constraint_rate", "regularisation")
+              "torque_limit", "speed_limit", "constraint_rate", "regularisation",
+              "deflection_measure")
 _PATH_WEIGHT_KEYS = ("w_phi", "w_tau", "w_e")
 #: Keys that belong to one formulation only: the formulation, and why.
 _ONE_FORMULATION = {
@@ -356,12 +375,15 @@ def _path_problem(reader: _Reader, document: dict) -> PathTracking:
     path = _path(reader, document, formulation)
     arm = _arm(reader, document)
     goal_angles = _goal_angles(reader, document, arm.n_joints)
+    measure = _deflection_measure(reader, document)
     if formulation == "elastic":
         return PathTracking(arm, path, weights, goal_angles=goal_angles,
                             torque_limit=reader.limit(document, "torque_limit", arm.n_joints, "N m"),
-                            speed_limit=reader.limit(document, "speed_limit", arm.n_joints, "rad/s"))
+                            speed_limit=reader.limit(document, "speed_limit", arm.n_joints, "rad/s"),
+                            **measure)
     options = {key: reader.number(document, key) for key in ("constraint_rate", "regularisation")
                if key in document}
+    options.update(measure)
     try:
         return PathConstrained(arm, path, weights, goal_angles=goal_angles, **options)
     except SingularPoseError as exc:

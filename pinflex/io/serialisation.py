@@ -36,7 +36,7 @@ def problem_to_dict(problem: Problem) -> dict:
                          "and path problems with their own terms are written")
     return {"kind": problem.kind, "arm": _arm_to_dict(problem.arm), **writer(problem),
             "weights": vars(problem.weights).copy(), "goal_angles": problem.goal.theta.tolist(),
-            **_limits_to_dict(problem)}
+            "deflection_measure": problem.deflection_measure, **_limits_to_dict(problem)}
 
 
 def problem_from_dict(description: dict) -> Problem:
@@ -91,6 +91,10 @@ def _limits_from_dict(description: dict) -> dict:
             "speed_penalty": description.get("speed_penalty", 1e3)}
 
 
+def _measure(description: dict) -> dict:
+    return {"deflection_measure": description.get("deflection_measure", "dynamic")}
+
+
 def _end_to_dict(target: Tip | Joints) -> dict:
     if isinstance(target, Tip):
         return {"tip": [target.x, target.y]}
@@ -108,14 +112,14 @@ def _point_to_point(description: dict) -> Problem:
                         _end_from_dict(description["goal"]), description["duration"],
                         PointToPoint.weights_type(**description["weights"]),
                         goal_angles=np.array(description["goal_angles"]),
-                        **_limits_from_dict(description))
+                        **_limits_from_dict(description), **_measure(description))
 
 
 def _path_tracking(description: dict) -> Problem:
     return PathTracking(_arm_from_dict(description["arm"]), path_from_dict(description["path"]),
                         PathTracking.weights_type(**description["weights"]),
                         goal_angles=np.array(description["goal_angles"]),
-                        **_limits_from_dict(description))
+                        **_limits_from_dict(description), **_measure(description))
 
 
 def _path_constrained(description: dict) -> Problem:
@@ -124,7 +128,7 @@ def _path_constrained(description: dict) -> Problem:
                            PathConstrained.weights_type(**description["weights"]),
                            goal_angles=np.array(description["goal_angles"]),
                            constraint_rate=description["constraint_rate"],
-                           regularisation=description["regularisation"])
+                           regularisation=description["regularisation"], **_measure(description))
 
 
 _WRITERS: dict[str, Callable[[Problem], dict]] = {

@@ -1,12 +1,14 @@
 """Initial guesses from a problem's parts, for both methods.
 
 - Between two ends: the quintic rest-to-rest interpolation of the joint angles, theta(s) =
-  theta_0 + (theta_T - theta_0)(10 s^3 - 15 s^4 + 6 s^5), s = t / T, no deflection.
+  theta_0 + (theta_T - theta_0)(10 s^3 - 15 s^4 + 6 s^5), s = t / T.
 - Along a reference path (tracked or held): the rigid tip on the path, by inverse kinematics at
   each node drawn from the start's angles to the goal's by the path's own progress; the quintic
   where the inverse kinematics fails.
 
-Costates and transversality multipliers start at zero.
+The beam follows quasi-statically: phi = phi_s(theta(t)), its static deflection
+(:mod:`pinflex.ocp.statics`; 0 without in-plane gravity), so that the guess meets the ends'
+rest. Costates and transversality multipliers start at zero.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import numpy as np
 
 from ..ocp.kinematics import inverse_kinematics
 from ..ocp.problem import Problem
+from ..ocp.statics import static_rest
 
 __all__ = ["initial_guess", "quintic_guess"]
 
@@ -39,6 +42,7 @@ def quintic_guess(problem: Problem, n_nodes: int = 101) -> tuple[np.ndarray, np.
     y = np.zeros((2 * problem.n_state, n_nodes))
     y[:nj] = problem.start.theta[:, None] + change[:, None] * blend
     y[nq:nq + nj] = change[:, None] * rate
+    _quasi_static(problem, y)
     return t, y, np.zeros(problem.n_parameters)
 
 
@@ -60,4 +64,14 @@ def _path_guess(problem: Problem, n_nodes: int) -> tuple[np.ndarray, np.ndarray,
     y = np.zeros((2 * problem.n_state, n_nodes))
     y[:nj] = theta.T
     y[nq:nq + nj] = np.gradient(theta, t, axis=0, edge_order=2).T
+    _quasi_static(problem, y)
     return t, y, np.zeros(problem.n_parameters)
+
+
+def _quasi_static(problem: Problem, y: np.ndarray) -> None:
+    """The beam of a guess y (2 n_x, m) at its static deflection along the joint motion:
+    phi = phi_s(theta), dphi = S dtheta (S = d phi_s / d theta)."""
+    nj, nq = problem.arm.n_joints, problem.arm.nq
+    rest = static_rest(problem.arm, y[:nj].T, problem.create_data())
+    y[nj:nq] = rest.phi.T
+    y[nq + nj:nq + nq] = np.einsum("kmn,kn->mk", rest.slope, y[nq:nq + nj].T)

@@ -1,25 +1,31 @@
 r"""The ends of a motion: what a user asks for (:class:`Tip`, :class:`Joints`) and what the
 problem fixes there (:class:`JointEnd`, :class:`TipEnd`, :class:`PathEnd`).
 
-Every end is at rest: theta' = 0 and, undeformed, phi = phi' = 0 (docs/model.md, section 5).
-Its position is fixed in one of three ways, and the transversality conditions of Pontryagin's
+Every end is at rest: theta' = 0, phi' = 0 and the beam at its static deflection
+phi = phi_s(theta) (:mod:`pinflex.ocp.statics`; phi_s = 0 without gravity in the plane of motion),
+an equilibrium that the holding torque tau_s(theta) keeps (docs/model.md, section 5). Its
+position is fixed in one of three ways, and the transversality conditions of Pontryagin's
 principle follow from which coordinates that leaves free (Bryson and Ho, *Applied Optimal
 Control*, section 2.7):
 
 - :class:`JointEnd`: theta fixed. 2n conditions, no multiplier.
 - :class:`TipEnd`: the rigid tip fixed, sigma(theta) = p (Z = 2 conditions) with the joint angles
-  free on the self-motion manifold; transversality puts lambda_theta in the row space of
-  zeta = d sigma / d theta, lambda_theta = zeta^T nu, with the Z multipliers nu as unknown
-  constants (paper Eq. 25-27). 2n + Z conditions, Z unknowns.
+  free on the self-motion manifold. The end state moves on the manifold
+  {x = (theta, phi_s(theta), 0, 0) : sigma(theta) = p}, whose tangents are (dtheta, S dtheta, 0,
+  0) with zeta dtheta = 0, S = d phi_s / d theta; lambda^T dx = 0 on them puts the costate of
+  the angles along the manifold in the row space of zeta = d sigma / d theta,
+  lambda_theta + S^T lambda_phi = zeta^T nu, with the Z multipliers nu as unknown constants
+  (paper Eq. 25-27, where S = 0). 2n + Z conditions, Z unknowns.
 - :class:`PathEnd`: the goal of a motion whose rigid tip a constraint holds on a path. theta(T)
-  is then free (lambda_theta = 0: the constraint keeps the tip on the path by itself), only the
-  r = N - Z ``free_joints``' rates are fixed to zero (the constraint gives zeta theta' =
-  sigma_d'(T) = 0), and the constrained rates' costates satisfy zeta lambda_dtheta = 0. 2n
-  conditions.
+  is then free (lambda_theta + S^T lambda_phi = 0: the constraint keeps the tip on the path by
+  itself), only the r = N - Z ``free_joints``' rates are fixed to zero (the constraint gives
+  zeta theta' = sigma_d'(T) = 0), and the constrained rates' costates satisfy
+  zeta lambda_dtheta = 0. 2n conditions.
 
 Each end gives its conditions as residuals (:meth:`End.conditions`) and, for a transcription
 that fixes variables instead, which joint angles, tip position and rates are fixed
-(``fixed_theta``, ``tip_target``, :meth:`End.resting_rates`).
+(``fixed_theta``, ``tip_target``, :meth:`End.resting_rates`) and the deflection fixed with the
+angles (:meth:`End.rest_deflection`).
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ from ..errors import InputError
 from ..model.arm import ArmData, FlexibleArm
 from ..model.checks import number
 from .kinematics import inverse_kinematics
+from .statics import StaticRest, in_plane_gravity, static_rest
 
 __all__ = ["End", "JointEnd", "Joints", "PathEnd", "Pose", "Tip", "TipEnd", "resolve_end"]
 
@@ -118,6 +125,21 @@ class End(ABC):
         """Which joint rates the end fixes to zero, (N,) bool."""
         return np.ones(n_joints, dtype=bool)
 
+    def rest_deflection(self, arm: FlexibleArm, data: ArmData) -> np.ndarray | None:
+        """The modal coordinates (M,) m that the end fixes as plain values: phi_s at the fixed
+        joint angles, or 0 where gravity leaves the beam straight in every pose; None where
+        phi = phi_s(theta) moves with free joint angles (a transcription then needs rows)."""
+        if self.fixed_theta is not None:
+            return static_rest(arm, self.fixed_theta, data).phi[0]
+        return None if in_plane_gravity(arm) else np.zeros(arm.n_modes)
+
+    def angle_costate(self, arm: FlexibleArm, data: ArmData, x: np.ndarray,
+                      costate: np.ndarray) -> np.ndarray:
+        """lambda_theta + S^T lambda_phi (N,): the costate of the joint angles along the rest
+        manifold phi = phi_s(theta), S = d phi_s / d theta at the end's x (2n,)."""
+        nj = arm.n_joints
+        return _angle_costate(static_rest(arm, x[:nj], data), costate, nj, arm.nq)
+
     def toward(self, arm: FlexibleArm, reference: np.ndarray) -> End:
         """This end with its guess's joint angles the inverse kinematics nearest ``reference``
         (N,), where they are free; itself where they are fixed."""
@@ -141,7 +163,7 @@ class End(ABC):
 
 @dataclass(frozen=True, eq=False)
 class JointEnd(End):
-    """theta fixed, at rest: x = [theta_end, 0, 0, 0]."""
+    """theta fixed, at rest: x = [theta_end, phi_s(theta_end), 0, 0]."""
 
     theta: np.ndarray
     position: np.ndarray
@@ -164,14 +186,16 @@ class JointEnd(End):
         return self.pose.value
 
     def conditions(self, arm, data, x, costate, multipliers, theta_price=None):
-        nj = arm.n_joints
-        return np.concatenate([x[nj:], x[:nj] - self.theta])
+        nj, nq = arm.n_joints, arm.nq
+        return np.concatenate([x[nj:nq] - self.rest_deflection(arm, data), x[nq:],
+                               x[:nj] - self.theta])
 
 
 @dataclass(frozen=True, eq=False)
 class TipEnd(End):
     """sigma(theta) = p at rest, theta free on the self-motion manifold:
-    lambda_theta = zeta^T nu (paper Eq. 25-27)."""
+    lambda_theta + S^T lambda_phi = zeta^T nu (paper Eq. 25-27 with the static deflection's
+    slope S = d phi_s / d theta)."""
 
     theta: np.ndarray
     position: np.ndarray
@@ -191,18 +215,22 @@ class TipEnd(End):
         return resolve_end(arm, self.target, "goal", reference)
 
     def conditions(self, arm, data, x, costate, multipliers, theta_price=None):
-        nj = arm.n_joints
+        nj, nq = arm.n_joints, arm.nq
         theta = x[:nj]
-        free = costate[:nj] - arm.tip_jacobian(theta, data).T @ multipliers
+        rest = static_rest(arm, theta, data)
+        free = (_angle_costate(rest, costate, nj, nq)
+                - arm.tip_jacobian(theta, data).T @ multipliers)
         if theta_price is not None:
             free = free - theta_price
-        return np.concatenate([x[nj:], arm.rigid_tip(theta, data) - self.position, free])
+        return np.concatenate([x[nj:nq] - rest.phi[0], x[nq:],
+                               arm.rigid_tip(theta, data) - self.position, free])
 
 
 @dataclass(frozen=True, eq=False)
 class PathEnd(End):
-    """The goal of a motion whose rigid tip a constraint holds on a path: undeformed, the
-    ``free_joints``' rates zero, lambda_theta = 0 and zeta lambda_dtheta = 0."""
+    """The goal of a motion whose rigid tip a constraint holds on a path: at the static
+    deflection, the ``free_joints``' rates zero, lambda_theta + S^T lambda_phi = 0 and
+    zeta lambda_dtheta = 0."""
 
     theta: np.ndarray
     position: np.ndarray
@@ -236,9 +264,18 @@ class PathEnd(End):
 
     def conditions(self, arm, data, x, costate, multipliers, theta_price=None):
         nj, nq = arm.n_joints, arm.nq
-        free = costate[:nj] if theta_price is None else costate[:nj] - theta_price
-        return np.concatenate([x[nj:nq], x[nq + nj:], x[nq:nq + nj][self.free_joints],
+        rest = static_rest(arm, x[:nj], data)
+        free = _angle_costate(rest, costate, nj, nq)
+        if theta_price is not None:
+            free = free - theta_price
+        return np.concatenate([x[nj:nq] - rest.phi[0], x[nq + nj:],
+                               x[nq:nq + nj][self.free_joints],
                                free, arm.tip_jacobian(x[:nj], data) @ costate[nq:nq + nj]])
+
+
+def _angle_costate(rest: StaticRest, costate: np.ndarray, nj: int, nq: int) -> np.ndarray:
+    """lambda_theta + S^T lambda_phi at one end (N,)."""
+    return costate[:nj] + rest.slope[0].T @ costate[nj:nq]
 
 
 def resolve_end(arm: FlexibleArm, target: Tip | Joints, name: str, reference: np.ndarray) -> End:

@@ -2,9 +2,9 @@
 
 The cost terms and constraints of a problem all read the same points: an :class:`Evaluation`
 holds the states x (m, 2n), torques tau (m, N) and times t (m,) of a batch, and computes the arm's
-quantities they share (the elastic tip and its Jacobian, the rigid tip) on first use, with the
-caller's :class:`~pinflex.model.arm.ArmData`. It lives for one evaluation: a method makes one per
-call, so nothing is stale and nothing is computed twice.
+quantities they share (the elastic tip and its Jacobian, the rigid tip, the static rest) on
+first use, with the caller's :class:`~pinflex.model.arm.ArmData`. It lives for one evaluation:
+a method makes one per call, so nothing is stale and nothing is computed twice.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.arm import ArmData, FlexibleArm
+from .statics import StaticRest, static_rest
 
 __all__ = ["Evaluation"]
 
@@ -59,3 +60,9 @@ class Evaluation:
         """sigma(theta) (m, 2) m."""
         still = np.zeros_like(self.theta)
         return self.arm.rigid_tip_motion_batch(self.theta, still, still, self.data)["position"]
+
+    @cached_property
+    def rest(self) -> StaticRest:
+        """The static deflection phi_s(theta) at the points' poses and its slope in theta
+        (:mod:`pinflex.ocp.statics`)."""
+        return static_rest(self.arm, self.theta, self.data)

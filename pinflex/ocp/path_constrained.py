@@ -36,7 +36,9 @@ class PathConstrained(Problem):
     ``constraint_rate`` omega_c >= 0 adds Baumgarte stabilisation (default 0: the constraint
     holds at acceleration level from the consistent start), ``regularisation`` the relative
     size of the regularisation of Pontryagin's minimiser (its price is reported as the cost
-    term 'path_penalty'). Torque and speed limits are not available here."""
+    term 'path_penalty'). ``deflection_measure`` as in
+    :class:`~pinflex.ocp.point_to_point.PointToPoint`. Torque and speed limits are not
+    available here."""
 
     weights_type = PathWeights
     kind = "path_constrained"
@@ -47,7 +49,8 @@ class PathConstrained(Problem):
                  torque_smoothing: float = 0.0,
                  speed_limit: float | np.ndarray | None = None,
                  speed_barrier: float = 1e-3, speed_penalty: float = 1e3,
-                 constraint_rate: float = 0.0, regularisation: float = 1e-12) -> None:
+                 constraint_rate: float = 0.0, regularisation: float = 1e-12,
+                 deflection_measure: str = "dynamic") -> None:
         if torque_limit is not None or speed_limit is not None:
             raise InputError("torque and speed limits are not available in the constrained "
                              "formulation; use PathTracking (the elastic one)")
@@ -68,7 +71,8 @@ class PathConstrained(Problem):
         constraint = RigidTipOnPath(path, constraint_rate, regularisation)
         super().__init__(arm, JointEnd(start.theta, start.position, start.target, Pose.ON_PATH),
                          PathEnd.at(arm, Tip(*path.end), reference), path.duration,
-                         path_cost(weights, path), Constraints(path=constraint))
+                         path_cost(weights, path, deflection_measure),
+                         Constraints(path=constraint))
 
     @property
     def path(self) -> TipPath:

@@ -29,9 +29,11 @@ def check_path(arm: object, path: object) -> None:
     _check_arm(arm)
 
 
-def path_cost(weights: PathWeights, path: TipPath) -> CostSum:
-    """Eq. 44's deflection, torque and (elastic-tip) tracking terms."""
-    return CostSum((WeightedTerm("deflection", float(weights.w_phi), TipDeflection()),
+def path_cost(weights: PathWeights, path: TipPath, deflection_measure: str = "dynamic") -> CostSum:
+    """Eq. 44's deflection (of ``deflection_measure``, :class:`~pinflex.ocp.costs.TipDeflection`),
+    torque and (elastic-tip) tracking terms."""
+    return CostSum((WeightedTerm("deflection", float(weights.w_phi),
+                                 TipDeflection(deflection_measure)),
                     WeightedTerm("torque", float(weights.w_tau), TorqueEffort()),
                     WeightedTerm("tracking", float(weights.w_e), TipTracking(path))))
 
@@ -39,7 +41,8 @@ def path_cost(weights: PathWeights, path: TipPath) -> CostSum:
 class PathTracking(Problem):
     """Rest-to-rest motion along ``path`` (a :class:`pinflex.paths.TipPath`, whose duration is
     the motion's) with the elastic tip tracked in the cost. Other parameters as
-    :class:`~pinflex.ocp.point_to_point.PointToPoint`, with :class:`PathWeights`. The problem
+    :class:`~pinflex.ocp.point_to_point.PointToPoint` (``deflection_measure`` too), with
+    :class:`PathWeights`. The problem
     depends on time through sigma_d: along an optimum dH/dt = -2 w_e e . dsigma_d/dt."""
 
     weights_type = PathWeights
@@ -51,11 +54,12 @@ class PathTracking(Problem):
                  torque_smoothing: float = 0.0,
                  speed_limit: float | np.ndarray | None = None,
                  speed_barrier: float = 1e-3, speed_penalty: float = 1e3,
-                 joint_limits: tuple[object, object] | None = None) -> None:
+                 joint_limits: tuple[object, object] | None = None,
+                 deflection_measure: str = "dynamic") -> None:
         check_path(arm, path)
         weights = _weights(weights, PathWeights)
         super().__init__(arm, *resolve_ends(arm, Tip(*path.start), Tip(*path.end), goal_angles),
-                         path.duration, path_cost(weights, path),
+                         path.duration, path_cost(weights, path, deflection_measure),
                          limit_constraints(arm, torque_limit, torque_smoothing, speed_limit,
                                            speed_barrier, speed_penalty, joint_limits))
 

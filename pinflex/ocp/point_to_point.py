@@ -1,7 +1,10 @@
 r"""Point to point (the paper's example 1): rest to rest between two ends in a given time,
 
-.. math::  \Omega = w_\phi \delta^2 + w_\tau |\tau|^2 + w_v |\dot\theta|^2,
+.. math::  \Omega = w_\phi (\delta - \delta_s(\theta))^2 + w_\tau |\tau|^2 + w_v |\dot\theta|^2,
            \qquad \delta = \textstyle\sum_j \phi_j ,
+
+delta_s the static deflection at the pose (0 without in-plane gravity; ``deflection_measure``
+'total' measures delta itself, :class:`~pinflex.ocp.costs.TipDeflection`),
 
 each end given in joint space (:class:`~pinflex.ocp.ends.Joints`) or as a tip position
 (:class:`~pinflex.ocp.ends.Tip`; at a redundant tip end the joint angles are free on the
@@ -46,6 +49,10 @@ class PointToPoint(Problem):
     joint_limits : (lower, upper), optional
         lower_i <= theta_i <= upper_i (rad, numbers or (N,) each;
         :class:`~pinflex.ocp.constraints.JointLimit`), kept like the speed limit.
+    deflection_measure : 'dynamic' or 'total'
+        What the deflection term measures under in-plane gravity: delta - delta_s(theta), the
+        deflection beyond the static sag (default), or delta (the two agree without in-plane
+        gravity).
     """
 
     weights_type = Weights
@@ -58,10 +65,12 @@ class PointToPoint(Problem):
                  torque_smoothing: float = 0.0,
                  speed_limit: float | np.ndarray | None = None,
                  speed_barrier: float = 1e-3, speed_penalty: float = 1e3,
-                 joint_limits: tuple[object, object] | None = None) -> None:
+                 joint_limits: tuple[object, object] | None = None,
+                 deflection_measure: str = "dynamic") -> None:
         _check_arm(arm)
         weights = _weights(weights, Weights)
-        costs = CostSum((WeightedTerm("deflection", float(weights.w_phi), TipDeflection()),
+        costs = CostSum((WeightedTerm("deflection", float(weights.w_phi),
+                                      TipDeflection(deflection_measure)),
                          WeightedTerm("torque", float(weights.w_tau), TorqueEffort()),
                          WeightedTerm("speed", float(weights.w_v), JointSpeed())))
         super().__init__(arm, *resolve_ends(arm, start, goal, goal_angles), duration, costs,

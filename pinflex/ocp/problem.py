@@ -30,7 +30,7 @@ from ..errors import InputError
 from ..model.arm import ArmData, FlexibleArm
 from ..model.checks import positive
 from .constraints import Constraints, JointLimit, SpeedLimit, TorqueLimit, limit_vector
-from .costs import CostSum, CostTerm
+from .costs import CostSum, CostTerm, TipDeflection
 from .ends import End
 from .paths import TipPath
 
@@ -120,6 +120,15 @@ class Problem:
             raise InputError("a path problem depends on time: pass the times t")
         position, jacobian = self.arm.elastic_tip_batch(x[:, :self.arm.nq], self.create_data())
         return position - path.position(t), jacobian
+
+    @property
+    def deflection_measure(self) -> str | None:
+        """What the problem's tip-deflection term measures ('dynamic': delta - delta_s(theta),
+        'total': delta; :class:`~pinflex.ocp.costs.TipDeflection`), or None without one."""
+        for item in self.costs.items:
+            if isinstance(item.term, TipDeflection):
+                return item.term.measure
+        return None
 
     @property
     def weights(self) -> object:

@@ -174,6 +174,7 @@ class Solution(TrajectoryMeasures):
             "deflection_peak_times_s": [first, second],
             "max_speed_rad_s": self.max_speed.tolist(),
             "max_torque_Nm": self.max_torque.tolist(),
+            "end_torque_jump_Nm": self.end_torque_jumps.tolist(),
             "torque_violation_Nm": violations["torque"].tolist(),
             "speed_violation_rad_s": violations["speed"].tolist(),
             "joint_violation_rad": violations["joints"].tolist(),

@@ -8,9 +8,11 @@ Omega(x, R2(x, u), t) over the same points, its gradient the terms' own (the tor
 chain rule through R2).
 
 The NLP is built by iterating the problem's parts: the ends fix variables (their joint angles
-and rates, the undeformed beam) and add rows where they fix the rigid tip; speed and joint
-limits bound the joint rates and angles; the row groups of :mod:`.rows` come from the defects, the ends' tip
-positions, the path constraint, the torque limit and an optional bound on the tracking error.
+and rates, the beam at rest at its static deflection phi_s(theta), :mod:`pinflex.ocp.statics`)
+and add rows where they fix the rigid tip, and where phi = phi_s(theta) moves with free angles;
+speed and joint limits bound the joint rates and angles; the row groups of :mod:`.rows` come
+from the defects, the ends' tip positions and rest deflections, the path constraint, the
+torque limit and an optional bound on the tracking error.
 Every Jacobian is built from :meth:`pinflex.FlexibleArm.acceleration_control_derivatives_batch`,
 sparse with a structure fixed at set-up; the Lagrangian's Hessian is block diagonal (every row
 couples the points only linearly) and comes from differences of the analytic point gradients.
@@ -19,7 +21,8 @@ couples the points only linearly) and comes from differences of the analytic poi
 midpoint variables and the nodes gives, to the order of the scheme, lambda(t_{k+1/2}) = -nu_k
 (nu_k: the Simpson rows' multipliers) and lambda' = 3 mu_k / (2 h) (mu_k: the Hermite rows'),
 so lambda(t_k) ~ -nu_k - 3/4 mu_k and lambda(t_{k+1}) ~ -nu_k + 3/4 mu_k. A tip end's
-transversality multipliers follow from lambda_theta = zeta^T nu_end by least squares. These are
+transversality multipliers follow from lambda_theta + S^T lambda_phi = zeta^T nu_end (S =
+d phi_s / d theta) by least squares. These are
 the estimates with which :func:`pinflex.solve` warm-starts Pontryagin's solver.
 """
 
@@ -32,7 +35,16 @@ from ...model.checks import positive
 from ...ocp.evaluation import Evaluation
 from ...ocp.problem import Problem
 from ..guesses import initial_guess
-from .rows import Defects, PathRows, Point, RowGroup, TipEndRows, TorqueRows, TrackingRows
+from .rows import (
+    Defects,
+    PathRows,
+    Point,
+    RestRows,
+    RowGroup,
+    TipEndRows,
+    TorqueRows,
+    TrackingRows,
+)
 
 __all__ = ["HermiteSimpson"]
 
@@ -102,6 +114,8 @@ class HermiteSimpson:
         for point, end in ((0, problem.start), (self.n_points - 1, problem.goal)):
             if end.tip_target is not None:
                 groups.append(TipEndRows(point, end.tip_target))
+            if end.rest_deflection(self.arm, self.data) is None:
+                groups.append(RestRows(self, point))
         if constraints.path is not None:
             groups.append(PathRows(self, constraints.path.path))
         if constraints.torque is not None:
@@ -136,7 +150,9 @@ class HermiteSimpson:
             lower[:, :nj] = problem.constraints.joints.lower
             upper[:, :nj] = problem.constraints.joints.upper
         for row, end in ((0, problem.start), (-1, problem.goal)):
-            lower[row, nj:nq] = upper[row, nj:nq] = 0.0              # undeformed
+            rest = end.rest_deflection(arm, self.data)               # None: RestRows hold it
+            if rest is not None:
+                lower[row, nj:nq] = upper[row, nj:nq] = rest
             lower[row, nq + nj:nx] = upper[row, nq + nj:nx] = 0.0    # at rest
             rates = nq + np.flatnonzero(end.resting_rates(nj))
             lower[row, rates] = upper[row, rates] = 0.0
@@ -304,5 +320,6 @@ class HermiteSimpson:
         for end, row in ((self.problem.start, 0), (self.problem.goal, -1)):
             if end.n_multipliers:
                 zeta = self.arm.tip_jacobian(x[row, :self.nu], self.data)
-                parameters.append(np.linalg.lstsq(zeta.T, costate[row, :self.nu], rcond=None)[0])
+                angles = end.angle_costate(self.arm, self.data, x[row], costate[row])
+                parameters.append(np.linalg.lstsq(zeta.T, angles, rcond=None)[0])
         return costate, (np.concatenate(parameters) if parameters else np.zeros(0))

@@ -22,8 +22,10 @@ import numpy as np
 
 from ...model.arm import AccelerationControlDerivatives
 from ...ocp.paths import TipPath
+from ...ocp.statics import static_rest
 
-__all__ = ["Defects", "PathRows", "RowGroup", "TipEndRows", "TorqueRows", "TrackingRows"]
+__all__ = ["Defects", "PathRows", "RestRows", "RowGroup", "TipEndRows", "TorqueRows",
+           "TrackingRows"]
 
 
 @dataclass
@@ -161,6 +163,34 @@ class TipEndRows(RowGroup):
     def add_gradient(self, nlp, point, multipliers, gradient):
         zeta = nlp.arm.tip_jacobian(point.x[self.point, :nlp.nu], nlp.data)
         gradient[self.point, :nlp.nu] += zeta.T @ self.own(multipliers)
+
+
+class RestRows(RowGroup):
+    """phi - phi_s(theta) = 0 at an end whose joint angles are free under in-plane gravity, M
+    rows at its point: the beam at its static deflection (:mod:`pinflex.ocp.statics`), its
+    Jacobian [-S, I] in (theta, phi), S = d phi_s / d theta."""
+
+    def __init__(self, nlp, point: int) -> None:
+        self.point, self.n_rows = point, nlp.arm.n_modes
+
+    def bounds(self):
+        return np.zeros(self.n_rows), np.zeros(self.n_rows)
+
+    def blocks(self, nlp):
+        return [(self.row0, self.n_rows, self.point, nlp.arm.nq)]
+
+    def _rest(self, nlp, point):
+        return static_rest(nlp.arm, point.x[self.point, :nlp.nu], nlp.data)
+
+    def values(self, nlp, point):
+        return point.x[self.point, nlp.nu:nlp.arm.nq] - self._rest(nlp, point).phi[0]
+
+    def jacobian(self, nlp, point):
+        return np.hstack([-self._rest(nlp, point).slope[0], np.eye(self.n_rows)]).ravel()
+
+    def add_gradient(self, nlp, point, multipliers, gradient):
+        slope = self._rest(nlp, point).slope[0]
+        gradient[self.point, :nlp.nu] -= slope.T @ self.own(multipliers)
 
 
 class PathRows(RowGroup):

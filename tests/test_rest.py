@@ -1,0 +1,111 @@
+"""Rest means rest, under gravity (issue 14, item 1): optimal motions of arms in a vertical plane
+start and end at equilibria, held by the holding torque before 0 and after T, by both methods;
+a tip end's transversality is the stationarity of the optimal cost over its rest manifold."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_statics import three_link_vertical
+
+import pinflex
+from pinflex import Joints, PointToPoint, Tip, Weights
+from pinflex.model.simulation import simulate
+from pinflex.ocp.statics import holding_torque, static_deflection, static_rest
+
+START, GOAL = Joints(-0.5, 0.3), Joints(0.2, 0.6)
+
+
+@pytest.fixture(scope="module")
+def vertical_problem() -> PointToPoint:
+    arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model("two_link_vertical"))
+    return PointToPoint(arm, START, GOAL, 2.0)
+
+
+def assert_held_at_rest(arm: pinflex.FlexibleArm, x: np.ndarray) -> None:
+    """x is an equilibrium: the beam at phi_s, R1(x, 0) = 0, and 2 s under the constant holding
+    torque tau_s(theta) (before 0, or after T) move neither the joints nor the beam."""
+    nj, nq = arm.n_joints, arm.nq
+    assert np.max(np.abs(x[nq:])) < 1e-12
+    assert np.max(np.abs(x[nj:nq] - static_deflection(arm, x[:nj]))) < 1e-12
+    assert np.max(np.abs(arm.acceleration_control(x, np.zeros(nj))[0])) < 1e-9
+    hold = holding_torque(arm, x[:nj])
+    held = simulate(arm, x[:nq], x[nq:], 2.0, torque=lambda t, q, dq: hold)
+    assert np.max(np.abs(held.q[:, :nj] - x[:nj])) < 1e-8                  # rad
+    assert np.max(np.abs(held.delta - x[nj:nq].sum())) < 1e-8              # m
+
+
+def ends_of(solution) -> tuple[np.ndarray, np.ndarray]:
+    return solution.x[0], solution.x[-1]
+
+
+def test_the_direct_solution_starts_and_ends_held_at_rest(vertical_problem):
+    arm = vertical_problem.arm
+    solution = pinflex.solve_direct(vertical_problem, 20)
+    assert solution.converged
+    for x in ends_of(solution):
+        assert_held_at_rest(arm, x)
+
+
+@pytest.mark.slow
+def test_the_pontryagin_solution_starts_and_ends_held_at_rest(vertical_problem):
+    solution = pinflex.solve(vertical_problem)
+    assert solution.converged and solution.method == "pontryagin"
+    arm = vertical_problem.arm
+    for x in ends_of(solution):
+        assert_held_at_rest(arm, x)
+    # the torque steps at the ends are what u = ddtheta puts there: tau(0) - tau_s = B_u u(0)
+    _, tau0, _, slope = arm.acceleration_control_affine_batch(solution.x[[0, -1]])
+    steps = np.einsum("kij,kj->ki", slope, solution.u[[0, -1]])
+    assert np.max(np.abs(solution.end_torque_jumps - steps)) < 1e-9
+    assert np.max(np.abs(solution.holding_torques - tau0)) < 1e-9
+
+
+@pytest.mark.slow
+def test_a_tip_end_is_stationary_over_its_rest_manifold(tmp_path):
+    """A 3-link vertical arm with its goal a tip position: the optimum's end angles theta* on
+    the self-motion manifold minimise the optimal cost J(theta_T) of the same motion with the
+    goal fixed in joint space. Re-solved at theta(+-h) on the manifold (and at theta* itself),
+    J's slope by differences is zero against its curvature (|slope| h < 1e-2 of the second
+    difference), J(theta*) is the tip end's J, and each joint-end solution's own sensitivity
+    -(lambda_theta + S^T lambda_phi)(T) . n along the manifold agrees with the slope. The
+    paper's condition without S would leave a slope lambda_phi^T S n (checked to be large)."""
+    arm = three_link_vertical(tmp_path)
+    start, reference = Joints(-1.0, 0.6, 0.4), np.array([-0.3, 0.5, 0.7])
+    tip = arm.rigid_tip(reference)
+    weights = Weights(1e4, 1.0, 1.0)
+    free = pinflex.solve(PointToPoint(arm, start, Tip(*tip), 2.0, weights, goal_angles=reference),
+                         tol=1e-8, branches=False)
+    assert free.converged
+    theta, nj, nq = free.theta[-1], arm.n_joints, arm.nq
+    tangent = np.linalg.svd(arm.tip_jacobian(theta))[2][-1]       # null space of zeta
+
+    def on_manifold(step: float) -> np.ndarray:
+        q = theta + step * tangent
+        for _ in range(20):
+            q = q - np.linalg.pinv(arm.tip_jacobian(q)) @ (arm.rigid_tip(q) - tip)
+        return q
+
+    def sensitivity(solution) -> float:
+        q, costate = solution.theta[-1], solution.costate[-1]
+        slope = static_rest(arm, q).slope[0]
+        return float(-(costate[:nj] + slope.T @ costate[nj:nq]) @ tangent)
+
+    h = 0.02
+    cost, slopes = {}, {}
+    for step in (-h, 0.0, h):
+        problem = PointToPoint(arm, start, Joints(*on_manifold(step)), 2.0, weights)
+        guess = pinflex.Solution(problem, free.t, free.x, free.costate, np.zeros(0), False)
+        fixed = pinflex.solve(problem, tol=1e-8, guess=guess, branches=False)
+        assert fixed.converged
+        cost[step], slopes[step] = fixed.cost, sensitivity(fixed)
+    slope = (cost[h] - cost[-h]) / (2 * h)
+    second = cost[h] + cost[-h] - 2 * cost[0.0]
+    assert second > 0.0
+    assert abs(slope) * h < 1e-2 * second
+    assert abs(cost[0.0] - free.cost) < 1e-6 * free.cost
+    assert abs(slopes[0.0] - slope) < 1e-2 * abs(slopes[h] - slopes[-h])
+    assert abs((slopes[h] - slopes[-h]) / (2 * h) - second / h**2) < 0.05 * second / h**2
+    costate = free.costate[-1]
+    paper_slope = float(costate[nj:nq] @ static_rest(arm, theta).slope[0] @ tangent)
+    assert abs(paper_slope) * h > 0.1 * second
