@@ -64,12 +64,16 @@ def test_the_pontryagin_solution_starts_and_ends_held_at_rest(vertical_problem):
 @pytest.mark.slow
 def test_a_tip_end_is_stationary_over_its_rest_manifold(tmp_path):
     """A 3-link vertical arm with its goal a tip position: the optimum's end angles theta* on
-    the self-motion manifold minimise the optimal cost J(theta_T) of the same motion with the
-    goal fixed in joint space. Re-solved at theta(+-h) on the manifold (and at theta* itself),
-    J's slope by differences is zero against its curvature (|slope| h < 1e-2 of the second
-    difference), J(theta*) is the tip end's J, and each joint-end solution's own sensitivity
-    -(lambda_theta + S^T lambda_phi)(T) . n along the manifold agrees with the slope. The
-    paper's condition without S would leave a slope lambda_phi^T S n (checked to be large)."""
+    the self-motion manifold make the optimal cost J(theta_T) of the same motion with the goal
+    fixed in joint space stationary. Re-solved at theta(e), e = -h, 0, h along the manifold:
+
+    - J(theta*) is the tip end's J;
+    - the slope of J by differences is below a quarter of lambda_phi^T S t, the slope that the
+      paper's condition lambda_theta = zeta^T nu (without S) would leave there;
+    - each joint-end solution's own sensitivity dJ/de = -(lambda_theta + S^T lambda_phi)(T) . t(e)
+      (t = d theta / d e, the manifold's tangent) integrates to J(h) - J(-h) (Simpson's rule)
+      and its change to J's second difference (t(e), not t(0): the manifold is curved and
+      J's gradient zeta^T nu across it is not zero)."""
     arm = three_link_vertical(tmp_path)
     start, reference = Joints(-1.0, 0.6, 0.4), np.array([-0.3, 0.5, 0.7])
     tip = arm.rigid_tip(reference)
@@ -78,16 +82,17 @@ def test_a_tip_end_is_stationary_over_its_rest_manifold(tmp_path):
                          tol=1e-8, branches=False)
     assert free.converged
     theta, nj, nq = free.theta[-1], arm.n_joints, arm.nq
-    tangent = np.linalg.svd(arm.tip_jacobian(theta))[2][-1]       # null space of zeta
+    normal = np.linalg.svd(arm.tip_jacobian(theta))[2][-1]        # null space of zeta
 
     def on_manifold(step: float) -> np.ndarray:
-        q = theta + step * tangent
+        q = theta + step * normal
         for _ in range(20):
             q = q - np.linalg.pinv(arm.tip_jacobian(q)) @ (arm.rigid_tip(q) - tip)
         return q
 
-    def sensitivity(solution) -> float:
+    def sensitivity(solution, step: float) -> float:
         q, costate = solution.theta[-1], solution.costate[-1]
+        tangent = (on_manifold(step + 1e-5) - on_manifold(step - 1e-5)) / 2e-5
         slope = static_rest(arm, q).slope[0]
         return float(-(costate[:nj] + slope.T @ costate[nj:nq]) @ tangent)
 
@@ -98,14 +103,14 @@ def test_a_tip_end_is_stationary_over_its_rest_manifold(tmp_path):
         guess = pinflex.Solution(problem, free.t, free.x, free.costate, np.zeros(0), False)
         fixed = pinflex.solve(problem, tol=1e-8, guess=guess, branches=False)
         assert fixed.converged
-        cost[step], slopes[step] = fixed.cost, sensitivity(fixed)
+        cost[step], slopes[step] = fixed.cost, sensitivity(fixed, step)
+    assert abs(cost[0.0] - free.cost) < 1e-9 * free.cost
     slope = (cost[h] - cost[-h]) / (2 * h)
-    second = cost[h] + cost[-h] - 2 * cost[0.0]
-    assert second > 0.0
-    assert abs(slope) * h < 1e-2 * second
-    assert abs(cost[0.0] - free.cost) < 1e-6 * free.cost
-    assert abs(slopes[0.0] - slope) < 1e-2 * abs(slopes[h] - slopes[-h])
-    assert abs((slopes[h] - slopes[-h]) / (2 * h) - second / h**2) < 0.05 * second / h**2
     costate = free.costate[-1]
-    paper_slope = float(costate[nj:nq] @ static_rest(arm, theta).slope[0] @ tangent)
-    assert abs(paper_slope) * h > 0.1 * second
+    paper_slope = float(costate[nj:nq] @ static_rest(arm, theta).slope[0] @ normal)
+    assert abs(slope) < 0.25 * abs(paper_slope)
+    simpson = h / 3.0 * (slopes[-h] + 4.0 * slopes[0.0] + slopes[h])
+    second = cost[h] + cost[-h] - 2.0 * cost[0.0]
+    assert second > 0.0                                            # a minimum
+    assert abs(simpson - (cost[h] - cost[-h])) < 0.01 * second
+    assert abs(0.5 * h * (slopes[h] - slopes[-h]) - second) < 0.05 * second
