@@ -12,6 +12,8 @@ A point-to-point problem (the paper's case 4, ``examples/case4.toml``)::
     # joint_limits = "urdf"          # optional: "urdf" (the default: the URDF's position range,
                                      # a hard stop), "none", or { lower = -1.5, upper = 1.5 } (rad:
                                      # numbers or one per joint) in its place
+    # deflection_measure = "dynamic" # optional: what w_phi weighs under in-plane gravity,
+                                     # "dynamic" (delta less its static value) or "total" (delta)
 
     [arm]
     model = "paper_arm"              # a bundled arm, or urdf = "my_arm.urdf" (relative to this file)
@@ -40,6 +42,7 @@ and end the path's own::
     # joint_limits = "urdf"          # optional, as for point to point
     # constraint_rate = 0.0          # optional, constrained only: Baumgarte rate omega_c, 1/s
     # regularisation = 1e-12         # optional, constrained only: epsilon, relative
+    # deflection_measure = "dynamic" # optional: as for point to point
 
     [path]                           # exactly one of:
     paper = true                     # the paper's arc (pinflex.paper.cases.paper_path), with
@@ -90,6 +93,7 @@ from ..ocp import (
     Weights,
 )
 from ..ocp.constraints.limits import URDF_RANGE
+from ..ocp.costs.deflection import DEFLECTION_MEASURES
 from ..ocp.paths import CircularArc, SampledPath, TipPath
 from ..paper.cases import PAPER_START_NUDGE, paper_path
 
@@ -303,6 +307,19 @@ def _goal_angles(reader: _Reader, document: dict, n_joints: int) -> list[float] 
             if "goal_angles" in document else None)
 
 
+def _deflection_measure(reader: _Reader, document: dict) -> dict:
+    """``deflection_measure`` (:class:`pinflex.ocp.costs.TipDeflection`), where the file gives
+    one, as the problem's keyword."""
+    if "deflection_measure" not in document:
+        return {}
+    measure = reader.string(document, "deflection_measure")
+    if measure not in DEFLECTION_MEASURES:
+        raise InputError(f"{reader.source}: 'deflection_measure' must be one of "
+                         f"{list(DEFLECTION_MEASURES)} (delta less its static value under "
+                         f"gravity, or delta), got {measure!r}")
+    return {"deflection_measure": measure}
+
+
 def _point_to_point(reader: _Reader, document: dict) -> PointToPoint:
     reader.keys(document, _POINT_TO_POINT_KEYS,
                 required=("arm", "start", "goal", "duration", "weights"),
@@ -318,11 +335,12 @@ def _point_to_point(reader: _Reader, document: dict) -> PointToPoint:
                         goal_angles=_goal_angles(reader, document, arm.n_joints),
                         torque_limit=reader.limit(document, "torque_limit", arm.n_joints, "N m"),
                         speed_limit=reader.limit(document, "speed_limit", arm.n_joints, "rad/s"),
-                        joint_limits=reader.joint_limits(document, arm.n_joints))
+                        joint_limits=reader.joint_limits(document, arm.n_joints),
+                        **_deflection_measure(reader, document))
 
 
 _POINT_TO_POINT_KEYS = ("kind", "arm", "start", "goal", "duration", "weights", "goal_angles",
-                        "torque_limit", "speed_limit", "joint_limits")
+                        "torque_limit", "speed_limit", "joint_limits", "deflection_measure")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -335,7 +353,8 @@ FORMULATIONS = {
     "elastic": "the elastic tip tracked in the cost, no constraint (PathTracking)",
 }
 _PATH_KEYS = ("kind", "arm", "path", "duration", "formulation", "weights", "goal_angles",
-              "torque_limit", "speed_limit", "joint_limits", "constraint_rate", "regularisation")
+              "torque_limit", "speed_limit", "joint_limits", "constraint_rate", "regularisation",
+              "deflection_measure")
 _PATH_WEIGHT_KEYS = ("w_phi", "w_tau", "w_e")
 #: Keys that belong to one formulation only: the formulation, and why.
 _ONE_FORMULATION = {
@@ -384,13 +403,15 @@ def _path_problem(reader: _Reader, document: dict) -> PathTracking:
     arm = _arm(reader, document)
     goal_angles = _goal_angles(reader, document, arm.n_joints)
     joint_limits = reader.joint_limits(document, arm.n_joints)
+    measure = _deflection_measure(reader, document)
     if formulation == "elastic":
         return PathTracking(arm, path, weights, goal_angles=goal_angles,
                             torque_limit=reader.limit(document, "torque_limit", arm.n_joints, "N m"),
                             speed_limit=reader.limit(document, "speed_limit", arm.n_joints, "rad/s"),
-                            joint_limits=joint_limits)
+                            joint_limits=joint_limits, **measure)
     options = {key: reader.number(document, key) for key in ("constraint_rate", "regularisation")
                if key in document}
+    options.update(measure)
     try:
         return PathConstrained(arm, path, weights, goal_angles=goal_angles,
                                joint_limits=joint_limits, **options)

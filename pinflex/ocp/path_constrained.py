@@ -37,8 +37,10 @@ class PathConstrained(Problem):
     ``constraint_rate`` omega_c >= 0 adds Baumgarte stabilisation (default 0: the constraint
     holds at acceleration level from the consistent start), ``regularisation`` the relative
     size of the regularisation of Pontryagin's minimiser (its price is reported as the cost
-    term 'path_penalty'). Torque and speed limits are not available here; ``joint_limits`` as
-    for :class:`~pinflex.ocp.point_to_point.PointToPoint` (the URDF's range by default)."""
+    term 'path_penalty'). ``deflection_measure`` as in
+    :class:`~pinflex.ocp.point_to_point.PointToPoint`. Torque and speed limits are not
+    available here; ``joint_limits`` as for :class:`~pinflex.ocp.point_to_point.PointToPoint`
+    (the URDF's range by default)."""
 
     weights_type = PathWeights
     kind = "path_constrained"
@@ -50,7 +52,8 @@ class PathConstrained(Problem):
                  speed_limit: float | np.ndarray | None = None,
                  speed_barrier: float = 1e-3, speed_penalty: float = 1e3,
                  constraint_rate: float = 0.0, regularisation: float = 1e-12,
-                 joint_limits: JointLimits = URDF_RANGE) -> None:
+                 joint_limits: JointLimits = URDF_RANGE,
+                 deflection_measure: str = "dynamic") -> None:
         if torque_limit is not None or speed_limit is not None:
             raise InputError("torque and speed limits are not available in the constrained "
                              "formulation; use PathTracking (the elastic one)")
@@ -71,7 +74,7 @@ class PathConstrained(Problem):
         constraint = RigidTipOnPath(path, constraint_rate, regularisation)
         super().__init__(arm, JointEnd(start.theta, start.position, start.target, Pose.ON_PATH),
                          PathEnd.at(arm, Tip(*path.end), reference), path.duration,
-                         path_cost(weights, path),
+                         path_cost(weights, path, deflection_measure),
                          Constraints(path=constraint, joints=joint_limit(arm, joint_limits)))
 
     @property
