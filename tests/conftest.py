@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from pathlib import Path
 
@@ -30,11 +31,12 @@ def one_link_arm(tmp_path_factory: pytest.TempPathFactory) -> pinflex.FlexibleAr
         pinflex.write_urdf(params, tmp_path_factory.mktemp("one_link") / "one_link.urdf"))
 
 
-@pytest.fixture(scope="session", params=(*BUNDLED, "one_link"))
+@pytest.fixture(scope="session", params=(*BUNDLED, "one_link", "middle_flexible"))
 def any_arm(request: pytest.FixtureRequest) -> pinflex.FlexibleArm:
-    """Each bundled arm, and a one-joint arm (Pinocchio returns its one-column matrices as vectors)."""
-    if request.param == "one_link":
-        return request.getfixturevalue("one_link_arm")
+    """Each bundled arm, a one-joint arm (Pinocchio returns its one-column matrices as vectors)
+    and an arm whose only flexible link is in the middle of the chain."""
+    if request.param in ("one_link", "middle_flexible"):
+        return request.getfixturevalue(f"{request.param}_arm")
     return pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(request.param))
 
 
@@ -139,3 +141,16 @@ def problem_file(tmp_path: Path) -> Path:
     path = tmp_path / "p.toml"
     path.write_text(CASE_4_ONE_MODE)
     return path
+
+
+@pytest.fixture(scope="session")
+def middle_flexible_arm(tmp_path_factory: pytest.TempPathFactory) -> pinflex.FlexibleArm:
+    """The paper arm with its middle link flexible (an aluminium strip) and its last link rigid,
+    the tip given by <pinflex><tip>: a deflection inside the chain only."""
+    paper = pinflex.ArmParameters.from_toml(pinflex.MODELS_DIR / "paper_arm.toml")
+    middle = dataclasses.replace(paper.links[1], length=0.5, width=0.02, thickness=0.004,
+                                 flexible=True)
+    params = dataclasses.replace(paper, name="middle_flexible",
+                                 links=(paper.links[0], middle, paper.links[0]))
+    return pinflex.FlexibleArm.from_urdf(
+        pinflex.write_urdf(params, tmp_path_factory.mktemp("middle") / "middle_flexible.urdf"))

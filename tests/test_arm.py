@@ -210,6 +210,8 @@ def test_tip_kinematics(any_arm, rng):
     theta = rng.uniform(-1.0, 1.0, nj)
     np.testing.assert_allclose(any_arm.tip_jacobian(theta),
                                central_difference(any_arm.rigid_tip, theta, 1e-7), atol=1e-8)
+    if any_arm.flexible_links[-1].joint != nj - 1:
+        return          # a rigid last link: its tip rides the deformation before it (test_chain)
     q = np.concatenate([theta, np.zeros(any_arm.n_modes)])
     last = any_arm.flexible_links[-1].modes
     q[any_arm.n_joints:][last] = rng.normal(0.0, 0.01, last.stop - last.start)

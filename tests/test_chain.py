@@ -135,3 +135,37 @@ def test_a_solution_keeps_its_arms_stiffening(tmp_path):
     loaded = pinflex.load_solution(solution.save(tmp_path / "stiff.npz"))
     assert loaded.problem.arm.beam.geometric_stiffening
     np.testing.assert_allclose(loaded.tau, solution.tau, rtol=1e-12, atol=1e-15)
+
+
+def test_a_rigid_last_link_carries_the_tip_on_the_deformed_chain(middle_flexible_arm, rng):
+    """Link 2 flexible, link 3 rigid with its tip from <pinflex><tip>: joint 3 at (L_2, w) in
+    link 2's frame, link 3 turned by w'(L_2), the tip at (L_3, 0) of link 3."""
+    arm = middle_flexible_arm
+    theta, phi = rng.uniform(-1.0, 1.0, 3), rng.normal(0.0, 0.02, 2)
+    link = arm.flexible_links[0]
+    w, slope = phi.sum(), link.beam.tip_slopes @ phi
+
+    def turn(angle: float) -> np.ndarray:
+        return np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+
+    joint3 = turn(theta[0]) @ [0.3, 0.0] + turn(theta[:2].sum()) @ [0.5, w]
+    tip = joint3 + turn(theta.sum() + slope) @ [0.3, 0.0]
+    np.testing.assert_allclose(arm.elastic_tip(np.concatenate([theta, phi])), tip, atol=1e-15)
+    np.testing.assert_allclose(arm.rigid_tip(theta), turn(theta[0]) @ [0.3, 0.0]
+                               + turn(theta[:2].sum()) @ [0.5, 0.0]
+                               + turn(theta.sum()) @ [0.3, 0.0], atol=1e-15)
+
+
+def test_a_rigid_last_link_needs_its_tip(tmp_path: Path, middle_flexible_arm):
+    root = etree.parse(str(middle_flexible_arm.source)).getroot()
+    extension = root.find("pinflex")
+    extension.remove(extension.find("tip"))
+    path = tmp_path / "arm.urdf"
+    etree.ElementTree(root).write(str(path))
+    with pytest.raises(ModelError, match=r"the last link of the chain \(after joint 'joint3'\) is "
+                                         r"rigid, so <pinflex> must give its tip"):
+        pinflex.FlexibleArm.from_urdf(path)
+    etree.SubElement(extension, "tip", link="link2", xyz="0.5 0 0")
+    etree.ElementTree(root).write(str(path))
+    with pytest.raises(ModelError, match=r"<tip> is on link 'link2', not on the last link"):
+        pinflex.FlexibleArm.from_urdf(path)

@@ -230,6 +230,8 @@ def check_beam(arm: pinflex.FlexibleArm, motion: object, q: np.ndarray, page: Pa
                 local[:, 1], magnification * link.beam.deflection(x, q[k, nj:][link.modes]),
                 rtol=0, atol=1e-9)
             np.testing.assert_allclose(local[:, 2], 0.0, rtol=0, atol=1e-9)
+        if arm.flexible_links[-1].joint != nj - 1:
+            continue                      # a rigid last link: the beam ends at its joint
         np.testing.assert_allclose(points[-1, :2], arm.elastic_tip(drawn), rtol=0, atol=1e-9)
         if magnification != 1.0 and len(arm.flexible_links) == 1:
             tip, rigid = arm.elastic_tip(q[k]), arm.rigid_tip(q[k, :nj])
@@ -476,3 +478,17 @@ def test_the_frame_holds_every_joint_over_the_motion(paper_arm, tmp_path):
     tips = np.vstack([motion.rigid_tip, motion.elastic_tip, [[0.0, 0.0]]])   # the base joint too
     assert np.all(np.abs(tips - centre) <= half)
     assert frame["lift"] > 0.0
+
+
+def test_an_arm_whose_last_link_is_rigid(middle_flexible_arm, tmp_path):
+    """The beam in the middle drawn deformed, the rigid last link a box from its joint (riding
+    the beam's deformed tip) to the tip, and the tip inside the camera's frame."""
+    arm = middle_flexible_arm
+    motion = simulated(arm, duration=0.5, samples=16)
+    path = pinflex.export_html(motion, tmp_path / "middle.html", segments=20, magnification=20.0)
+    _, manifest, commands = read_page(path)
+    objects = objects_of(commands)
+    assert {"/meshcat/middle_flexible/links/link1",
+            "/meshcat/middle_flexible/links/link3"} <= set(objects)
+    assert len(beam_paths(manifest)) == 20
+    check_beam(arm, motion, motion.q, path, frames=[0, 8, 15], magnification=20.0)

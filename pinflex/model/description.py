@@ -14,13 +14,14 @@ URDF parsers ignore unknown elements, so the file stays valid for every other to
         <!-- optional: <tip_load mass="1.2" inertia="0.13"/>, the load the modes are computed
              for (kg, kg m^2 about the tip); by default what the link carries, stretched -->
       </flexible_link>
+      <!-- a rigid last link: <tip link="link4" xyz="0.3 0 0"/>, the arm's tip in its frame -->
       <gravity xyz="0 0 -9.81"/>           <!-- optional, base frame, m/s^2; this is the default -->
     </pinflex>
 
 Conventions the URDF must follow (checked on loading, see :mod:`pinflex.model.loading`):
 
-- each flexible link is the child of a revolute joint, the last link of the chain one of them;
-  its frame has x along the beam;
+- each flexible link is the child of a revolute joint; its frame has x along the beam; the
+  chain's last link is flexible (the tip is its beam's end) or ``<tip>`` names it and its tip;
 - its own ``<inertial>`` is the undeformed beam alone (mass rho*A*L at (L/2, 0, z)); hubs and the
   payload are separate links on fixed joints, so that the beam's line mass is not counted twice;
 - what hangs from a flexible link (the next joint, the payload) sits at its root or its tip
@@ -104,7 +105,7 @@ class LinkParameters:
 
 @dataclass(frozen=True)
 class ArmParameters:
-    """A planar arm of N links about +z, its last link and any others flexible beams.
+    """A planar arm of N links about +z, any of them flexible beams (by default the last).
 
     TOML keys (all SI; unknown keys are refused)::
 
@@ -182,8 +183,6 @@ class ArmParameters:
         if not self.link_names:
             object.__setattr__(self, "link_names",
                                tuple(f"link{i}" for i in range(1, len(self.links) + 1)))
-        if self.flexible_indices[-1] != len(self.links) - 1:
-            raise ModelError("the last link must be flexible (it carries the tip)")
         # The beams validate modes and damping with the same messages the URDF loader gives.
         for i in self.flexible_indices:
             self.link_beam(i)
@@ -451,6 +450,9 @@ def pinflex_element(params: ArmParameters) -> etree._Element:
         if i == last:
             etree.SubElement(flexible, "payload", link="payload")
     etree.SubElement(root, "gravity", xyz=" ".join(repr(g) for g in params.gravity))
+    if last not in params.flexible_indices:            # a rigid last link: its end is the tip
+        etree.SubElement(root, "tip", link=params.link_names[last],
+                         xyz=f"{params.links[last].length!r} 0.0 0.0")
     return root
 
 
@@ -520,10 +522,13 @@ class FlexibleLinkDescription:
 
 @dataclass(frozen=True)
 class PinflexDescription:
-    """The ``<pinflex>`` element: the flexible links in the file's order, and gravity."""
+    """The ``<pinflex>`` element: the flexible links in the file's order, gravity, and the tip
+    of a rigid last link (``<tip link= xyz=/>``: the link and the point in its frame, m), None
+    when the last link is flexible (its tip is the beam's end)."""
 
     links: tuple[FlexibleLinkDescription, ...]
     gravity: tuple[float, float, float]
+    tip: tuple[str, tuple[float, float, float]] | None = None
 
 
 def parse_urdf_file(path: str | Path) -> etree._ElementTree:
@@ -563,7 +568,15 @@ def read_pinflex(root: etree._Element, source: str = "URDF") -> PinflexDescripti
     gravity_element = extension.find("gravity")
     if gravity_element is not None:
         gravity = _vector_attribute(gravity_element, "xyz", f"{source} <pinflex> <gravity>", 3)
-    return PinflexDescription(links, gravity)
+    tip = None
+    tip_element = extension.find("tip")
+    if tip_element is not None:
+        where = f"{source} <pinflex> <tip>"
+        tip = (_attribute(tip_element, "link", where),
+               _vector_attribute(tip_element, "xyz", where, 3))
+        if tip[0] not in {link.get("name") for link in root.findall("link")}:
+            raise ModelError(f"{where}: link '{tip[0]}' is not a link of the URDF")
+    return PinflexDescription(links, gravity, tip)
 
 
 def _read_flexible_link(root: etree._Element, flexible: etree._Element,

@@ -23,7 +23,12 @@ from .arm import _UNBOUNDED, FlexibleArm, FlexibleLink
 from .beam import MAX_MODES, modes_beyond_precision
 from .chain import DEFLECTION, TIP_BODY, deforming_chain, tip_load
 from .checks import count, flag, non_negative
-from .description import FlexibleLinkDescription, parse_urdf_file, read_pinflex
+from .description import (
+    FlexibleLinkDescription,
+    PinflexDescription,
+    parse_urdf_file,
+    read_pinflex,
+)
 from .urdf_checks import check_rigid_part
 
 __all__ = ["load_arm"]
@@ -55,7 +60,7 @@ def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = Non
                               dtype=float), np.zeros(3))
     rigid = _build(root, path)
     rigid.gravity = g
-    links = _check_planar_chain(rigid, description.links, source)
+    links = _check_planar_chain(rigid, description, source)
     model = _build(deforming_chain(root, [(d.link, d.length) for d in links], source), path)
     model.gravity = g
     joint_ids = [model.getJointId(name) for name in list(rigid.names)[1:]]
@@ -74,7 +79,7 @@ def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = Non
                                      slice(offset, offset + beam.n_modes), frame, pin_joint,
                                      deflection))
         offset += beam.n_modes
-    tip_frame = model.getFrameId(links[-1].link + TIP_BODY, pin.BODY)
+    tip_frame = _tip_frame(model, description, links)
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     return cls(model, tuple(flexible), joint_ids, tip_frame, source=source,
                source_sha256=digest)
@@ -103,6 +108,19 @@ def _overrides(value: object, n_links: int, name: str) -> tuple:
         raise InputError(f"{name} must be one value or {n_links} of them (one per flexible "
                          f"link), got {len(value)}")
     return value
+
+
+def _tip_frame(model: pin.Model, description: PinflexDescription,
+               links: list[FlexibleLinkDescription]) -> int:
+    """The tip's frame: the last beam's deformed end, or ``<tip>`` on a rigid last link."""
+    if description.tip is None:
+        return model.getFrameId(links[-1].link + TIP_BODY, pin.BODY)
+    name, xyz = description.tip
+    body = model.getFrameId(name, pin.BODY)
+    frame = model.frames[body]
+    placement = frame.placement * pin.SE3(np.eye(3), np.asarray(xyz, dtype=float))
+    return model.addFrame(pin.Frame("pinflex_tip", frame.parentJoint, body, placement,
+                                    pin.FrameType.OP_FRAME))
 
 
 def _gravity(gravity: object) -> np.ndarray:
@@ -156,10 +174,12 @@ def _continuous_as_revolute(root: etree._Element) -> None:
             limit.set("upper", f"{_UNBOUNDED:g}")
 
 
-def _check_planar_chain(model: pin.Model, links: tuple[FlexibleLinkDescription, ...],
+def _check_planar_chain(model: pin.Model, description: PinflexDescription,
                         source: str) -> list[FlexibleLinkDescription]:
-    """A serial chain of revolute joints about axes parallel to the base z whose last link is
-    flexible, every flexible link the child link of a joint; the links in chain order."""
+    """A serial chain of revolute joints about axes parallel to the base z, every flexible link
+    the child link of a joint, its last link flexible or its ``<tip>`` given; the flexible
+    links in chain order."""
+    links = description.links
     names = list(model.names)
     if model.njoints < 2:
         raise ModelError(f"{source}: no movable joint")
@@ -174,9 +194,7 @@ def _check_planar_chain(model: pin.Model, links: tuple[FlexibleLinkDescription, 
             raise ModelError(f"{source}: flexible links '{carried[frame.parentJoint].link}' and "
                              f"'{item.link}' are carried by the same joint")
         carried[frame.parentJoint] = item
-    if model.njoints - 1 not in carried:
-        raise ModelError(f"{source}: the last link of the chain (after joint '{names[-1]}') "
-                         f"must be flexible; flexible: {', '.join(d.link for d in links)}")
+    _check_tip(model, description, model.njoints - 1 in carried, source)
     _check_axes(model, names, source)
     data = model.createData()
     pin.forwardKinematics(model, data, np.zeros(model.nq))
@@ -185,6 +203,25 @@ def _check_planar_chain(model: pin.Model, links: tuple[FlexibleLinkDescription, 
             raise ModelError(f"{source}: the frame of flexible link '{item.link}' is tilted "
                              "out of the plane")
     return [carried[j] for j in sorted(carried)]
+
+
+def _check_tip(model: pin.Model, description: PinflexDescription, last_flexible: bool,
+               source: str) -> None:
+    """The tip: the last beam's end, or a ``<tip>`` on the chain's last (rigid) link."""
+    names = list(model.names)
+    if description.tip is None:
+        if not last_flexible:
+            raise ModelError(f"{source}: the last link of the chain (after joint '{names[-1]}') "
+                             "is rigid, so <pinflex> must give its tip: <tip link=... xyz=.../>; "
+                             f"flexible: {', '.join(d.link for d in description.links)}")
+        return
+    if last_flexible:
+        raise ModelError(f"{source}: <pinflex> <tip> on an arm whose last link is flexible: its "
+                         "tip is the beam's end")
+    frame = model.frames[model.getFrameId(description.tip[0], pin.BODY)]
+    if frame.parentJoint != model.njoints - 1:
+        raise ModelError(f"{source}: <pinflex> <tip> is on link '{description.tip[0]}', not on "
+                         f"the last link of the chain (after joint '{names[-1]}')")
 
 
 def _check_joints(model: pin.Model, names: list[str], source: str) -> None:

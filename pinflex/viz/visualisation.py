@@ -305,6 +305,14 @@ def _drawn(arm: FlexibleArm, q: np.ndarray, magnification: float) -> np.ndarray:
     return drawn
 
 
+def _last_length(arm: FlexibleArm) -> float:
+    """The last link's length (m): its beam's, or its joint to the tip."""
+    last = arm.flexible_links[-1]
+    if last.joint == arm.n_joints - 1:
+        return last.beam.length
+    return float(np.linalg.norm(arm.model.frames[arm.tip_frame].placement.translation))
+
+
 def _link_lengths(arm: FlexibleArm) -> list[float]:
     """Joint i to joint i + 1 (m), i = 1..N-1: a flexible link's beam length, else the offset
     of the next joint in the URDF."""
@@ -403,7 +411,7 @@ class _Scene:
         self.joints, self.link_frames = _placements(
             arm, _drawn(arm, self.q, options.magnification))
         self.link_lengths = _link_lengths(arm)
-        self.reach = sum(self.link_lengths) + arm.flexible_links[-1].beam.length
+        self.reach = sum(self.link_lengths) + _last_length(arm)
         self.link_names = _link_names(arm)
 
         self._rigid_links()
@@ -418,7 +426,9 @@ class _Scene:
         self.desired_drawn = desired is not None
 
         # What the camera must see: every joint, the whole drawn beam, the desired path.
-        extent = [self.joints[:, :, :2, 3].reshape(-1, 2), beam_points[..., :2].reshape(-1, 2)]
+        drawn_tip = arm.elastic_tip_batch(_drawn(arm, self.q, options.magnification))[0]
+        extent = [self.joints[:, :, :2, 3].reshape(-1, 2), beam_points[..., :2].reshape(-1, 2),
+                  drawn_tip]
         if desired is not None:
             extent.append(desired)
         points = np.concatenate(extent)
@@ -434,13 +444,17 @@ class _Scene:
 
     # ------------------------------------------------------------------ the parts
     def _rigid_links(self) -> None:
-        """Links 1..N-1: a box from joint i to joint i+1, fixed in joint i's frame."""
+        """The rigid links: a box from joint i to joint i+1 (the last link, if rigid, to the
+        tip), fixed in joint i's frame."""
         arm, reach = self.motion.arm, self.reach
         flexible = {link.joint for link in arm.flexible_links}
-        for j, length in enumerate(self.link_lengths, start=1):
+        offsets = [np.array(arm.model.jointPlacements[joint].translation)
+                   for joint in arm.pin_joints[1:]]
+        offsets.append(np.array(arm.model.frames[arm.tip_frame].placement.translation))
+        for j, offset in enumerate(offsets, start=1):
+            length = float(np.linalg.norm(offset))
             if length < 1e-9 or j - 1 in flexible:
                 continue                          # coincident joints, or a beam: drawn apart
-            offset = np.array(arm.model.jointPlacements[arm.pin_joints[j]].translation)
             axis = self.joints[0, j - 1, :3, :3].T @ np.array([0.0, 0.0, 1.0])
             world = self.joints[:, j - 1] @ _box_in_joint_frame(offset, axis)
             path = f"{self.root}/links/{self.link_names[j - 1]}"
@@ -500,7 +514,9 @@ class _Scene:
 
     def _payload(self, tip: np.ndarray) -> None:
         """A sphere at the drawn (magnified) tip, tip (m, 3), if the arm carries a payload."""
-        if self.motion.arm.flexible_links[-1].beam.tip_mass > 0.0:
+        arm = self.motion.arm
+        last = arm.flexible_links[-1]
+        if last.joint == arm.n_joints - 1 and last.beam.tip_mass > 0.0:
             path = f"{self.root}/payload"
             self._mesh(path, self.g.Sphere(_PAYLOAD_RADIUS * self.reach), "payload")
             self.tracks.append(_Track(path, _translated(np.eye(4), tip[0]), tip))
