@@ -186,3 +186,12 @@ def test_with_stiffening_and_more_modes_case_4_is_within_a_tenth_of_a_percent(
     after = exact.t > validation.duration + 1e-9
     residual = 0.5 * np.ptp(exact.delta[after])
     assert stiffened.residual == pytest.approx(residual, rel=0.1)
+
+
+def test_an_arm_with_several_flexible_links_is_refused(exudyn_replay):
+    arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model("deluca_two_link"))
+    problem = pinflex.PointToPoint(arm, pinflex.Joints(0.0, 0.0), pinflex.Joints(0.3, 0.2), 1.0,
+                                   pinflex.Weights(1.0, 1.0, 1.0))
+    solution = pinflex.Solution.from_direct(pinflex.solve_direct(problem, 20))
+    with pytest.raises(pinflex.InputError, match=r"only flexible link is the last one"):
+        pinflex.validate(solution)
