@@ -304,3 +304,23 @@ def test_a_problem_with_a_users_callable_path_is_swept(one_mode_arm):
     assert [record["status"] for record in result.records] == ["converged", "converged"]
     tracking = [record["metrics"]["max_tracking_error_mm"] for record in result.records]
     assert tracking[1] < tracking[0]                 # a heavier w_e tracks closer
+
+
+@pytest.mark.slow
+def test_a_sweep_on_an_arm_of_several_flexible_links(tmp_path):
+    """Two weight points on De Luca and Siciliano's arm, written and read back: the measures of
+    an arm whose two links bend (max_deflection the larger of their tip deflections)."""
+    arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model("deluca_two_link"))
+    problem = pinflex.PointToPoint(arm, pinflex.Joints(0.0, 0.0), pinflex.Joints(0.5, 0.3), 2.0,
+                                   pinflex.Weights(1e3, 1.0, 1.0))
+    result = pinflex.sweep(problem, {"w_phi": [1e2, 1e4]}, out=tmp_path / "sweep", max_workers=1)
+    assert [record["status"] for record in result.records] == ["converged", "converged"]
+    solutions = [pinflex.load_solution(tmp_path / "sweep" / record["solution"])
+                 for record in result.records]
+    # more weight on the deflection, less of it at the optimum (the two costs' exchange)
+    terms = [s.cost_terms["deflection"] / w for s, w in zip(solutions, (1e2, 1e4))]
+    assert terms[1] < terms[0]
+    for record, solution in zip(result.records, solutions):
+        assert solution.deflections.shape[1] == 2
+        assert record["metrics"]["peak_deflection_mm"] == pytest.approx(
+            1e3 * np.abs(solution.deflections).max(), rel=1e-9)
