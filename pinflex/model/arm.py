@@ -35,6 +35,7 @@ import pinocchio as pin
 
 from ..errors import InputError, ModelError, NonFiniteError
 from .beam import AX, AY, EulerBernoulliBeam
+from .chain import SLOPE
 from .checks import real_array
 
 __all__ = [
@@ -205,10 +206,11 @@ class FlexibleArm:
         s = np.zeros((self.model.nv, self.nq))
         s[self._theta_v, np.arange(self.n_joints)] = 1.0
         for link in self.flexible_links:
-            row = self.model.joints[link.deflection_joint].idx_v   # the slope joint is next
             columns = np.arange(self.nq)[self.n_joints:][link.modes]
-            s[row, columns] = 1.0
-            s[row + 1, columns] = link.beam.tip_slopes
+            deflection = self.model.joints[link.deflection_joint].idx_v
+            slope = self.model.joints[self.model.getJointId(link.name + SLOPE)].idx_v
+            s[deflection, columns] = 1.0
+            s[slope, columns] = link.beam.tip_slopes
         return s
 
     # ------------------------------------------------------------------ construction
