@@ -88,7 +88,7 @@ def test_a_tip_end_is_stationary_over_its_rest_manifold(tmp_path):
       (t = d theta / d e, the manifold's tangent) integrates to J(h) - J(-h) (Simpson's rule)
       and its change to J's second difference (t(e), not t(0): the manifold is curved and
       J's gradient zeta^T nu across it is not zero)."""
-    arm = three_link_vertical(tmp_path)
+    arm = three_link_vertical(tmp_path, n_modes=1)     # one mode: the same conditions, faster
     start, reference = Joints(-1.0, 0.6, 0.4), np.array([-0.3, 0.5, 0.7])
     tip = arm.rigid_tip(reference)
     weights = Weights(1e4, 1.0, 1.0)

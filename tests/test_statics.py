@@ -55,12 +55,13 @@ velocity = 3.0
 """
 
 
-def three_link_vertical(folder: Path) -> pinflex.FlexibleArm:
-    """A 3-link arm of our own in a vertical plane (gravity along -y), a steel forearm."""
+def three_link_vertical(folder: Path, n_modes: int | None = None) -> pinflex.FlexibleArm:
+    """A 3-link arm of our own in a vertical plane (gravity along -y), a steel forearm (two
+    modes, or ``n_modes``)."""
     table = folder / "three_link_vertical.toml"
     table.write_text(THREE_LINK)
     urdf = pinflex.write_urdf(pinflex.ArmParameters.from_toml(table), folder / "arm.urdf")
-    return pinflex.FlexibleArm.from_urdf(urdf)
+    return pinflex.FlexibleArm.from_urdf(urdf, n_modes=n_modes)
 
 
 @pytest.fixture(scope="module")

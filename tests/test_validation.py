@@ -99,11 +99,19 @@ def test_the_clamp_follows_the_flexible_frame(paper_arm):
 
 @pytest.mark.slow
 def test_paper_case_4_is_within_one_percent_of_the_peak(exudyn_replay, paper_solutions):
-    validation = pinflex.validate(paper_solutions[4], label="case 4")
+    """The 2-mode solution within 1 % of the exact beam's peak; what it leaves out is the
+    geometric stiffening: the same joint motion replayed with it (and 3 modes) agrees to 0.1 %,
+    and its residual vibration after T with Exudyn's to 10 %."""
+    validation = pinflex.validate(paper_solutions[4], label="case 4", stiffened=(3,))
     assert validation.status == "ok", validation.message
-    (column,) = validation.columns
+    column, stiffened = validation.columns
     assert column.n_modes == 2
     assert column.relative < 0.01
+    assert stiffened.geometric_stiffening and stiffened.n_modes == 3
+    assert stiffened.relative < 1e-3 < column.relative
+    exact = validation.reference
+    after = exact.t > validation.duration + 1e-9
+    assert stiffened.residual == pytest.approx(0.5 * np.ptp(exact.delta[after]), rel=0.1)
     assert validation.refinement[-1]["change"] < 1e-3     # the reference settled first
     numbers = validation.to_json()
     assert numbers["models"][0]["max_difference_percent_of_peak"] == pytest.approx(
@@ -169,23 +177,6 @@ def test_replaying_the_joint_motion_on_pinflex_gives_the_solutions_deflection(so
     motion = JointMotion(solution.t, solution.theta, solution.dtheta, solution.u)
     delta = replay_deflection(solution.problem.arm, motion, solution.t)
     assert np.max(np.abs(delta - solution.delta)) < 1e-5 * solution.max_deflection
-
-
-@pytest.mark.slow
-def test_with_stiffening_and_more_modes_case_4_is_within_a_tenth_of_a_percent(
-        exudyn_replay, paper_solutions):
-    """What the 2-mode model leaves out is the geometric stiffening: the same joint motion
-    replayed with it (and 6 modes) agrees with the exact beam to 0.1 % of the peak, and its
-    residual vibration after T with Exudyn's to 10 %."""
-    validation = pinflex.validate(paper_solutions[4], label="case 4", stiffened=(6,))
-    assert validation.status == "ok", validation.message
-    plain, stiffened = validation.columns
-    assert stiffened.geometric_stiffening and stiffened.n_modes == 6
-    assert stiffened.relative < 1e-3 < plain.relative
-    exact = validation.reference
-    after = exact.t > validation.duration + 1e-9
-    residual = 0.5 * np.ptp(exact.delta[after])
-    assert stiffened.residual == pytest.approx(residual, rel=0.1)
 
 
 def test_an_arm_with_several_flexible_links_is_refused(exudyn_replay):
