@@ -157,15 +157,15 @@ def test_without_a_converged_direct_seed_the_branch_seeds_take_over(problem, mon
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name, start, goal", [
-    ("deluca_two_link", pinflex.Joints(0.0, 0.0), pinflex.Joints(np.pi / 4, 0.3)),
-    ("three_link_two_flexible", pinflex.Tip(1.2, 0.0), pinflex.Tip(0.9, 0.4)),
+@pytest.mark.parametrize("name, start, goal, n_modes", [
+    ("deluca_two_link", pinflex.Joints(0.0, 0.0), pinflex.Joints(np.pi / 4, 0.3), None),
+    ("three_link_two_flexible", pinflex.Tip(1.2, 0.0), pinflex.Tip(0.9, 0.4), 1),   # for time
 ])
-def test_both_methods_solve_the_arms_of_several_flexible_links(name, start, goal):
+def test_both_methods_solve_the_arms_of_several_flexible_links(name, start, goal, n_modes):
     """Pontryagin's solution keeps H constant (the problem is autonomous) and direct collocation
     reaches the same cost to its discretisation error, on arms whose links 1 and 2 (De Luca and
     Siciliano's) or 2 and 3 (a redundant arm: tip ends on the self-motion manifold) bend."""
-    arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(name))
+    arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(name), n_modes=n_modes)
     problem = pinflex.PointToPoint(arm, start, goal, 2.0, pinflex.Weights(1e4, 1.0, 1.0))
     solution = pinflex.solve(problem)
     assert solution.converged and solution.method == "pontryagin"

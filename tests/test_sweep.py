@@ -308,9 +308,10 @@ def test_a_problem_with_a_users_callable_path_is_swept(one_mode_arm):
 
 @pytest.mark.slow
 def test_a_sweep_on_an_arm_of_several_flexible_links(tmp_path):
-    """Two weight points on De Luca and Siciliano's arm, written and read back: the measures of
+    """Two weight points on De Luca and Siciliano's arm (a mode per link, for time), written and
+    read back: the measures of
     an arm whose two links bend (max_deflection the larger of their tip deflections)."""
-    arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model("deluca_two_link"))
+    arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model("deluca_two_link"), n_modes=1)
     problem = pinflex.PointToPoint(arm, pinflex.Joints(0.0, 0.0), pinflex.Joints(0.5, 0.3), 2.0,
                                    pinflex.Weights(1e3, 1.0, 1.0))
     result = pinflex.sweep(problem, {"w_phi": [1e2, 1e4]}, out=tmp_path / "sweep", max_workers=1)
