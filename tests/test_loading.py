@@ -371,7 +371,8 @@ def test_flexible_link_not_last_of_the_chain(tmp_path: Path) -> None:
         element.remove(element.find("payload"))
 
     expect_model_error(edited(tmp_path, edit),
-                       r"the last link of the chain \(after joint 'joint3'\) must be flexible; "
+                       r"the last link of the chain \(after joint 'joint3'\) is rigid, so "
+                       r"<pinflex> must give its tip: <tip link=\.\.\. xyz=\.\.\./>; "
                        r"flexible: link2")
 
 
