@@ -28,6 +28,7 @@ from numpy.polynomial.legendre import leggauss
 from scipy.optimize import brentq
 
 from ..errors import ModelError
+from .line_mass import V1, V2, W3, LineMass
 
 __all__ = ["MAX_MODES", "EulerBernoulliBeam"]
 
@@ -493,6 +494,28 @@ class EulerBernoulliBeam(_MovingFrameTerms):
         for h in (h0, h1):
             h.setflags(write=False)
         return h0, h1
+
+    def line_mass(self) -> LineMass:
+        """The beam's line mass as the tensors of :class:`~pinflex.model.line_mass.LineMass`, in
+        the planar rows (V1, V2, W3) of the 6-D frame motion: G[V1, W3] = -a.phi,
+        G[W3, W3] = phi^T Mphi phi, C = [0; a; b] on (V1, V2, W3), and with geometric stiffening
+        G[V2, W3] -= c0 / 2, G[W3, W3] -= c1, C[V1] = -(H0 phi)^T (the terms of
+        :meth:`frame_inertia_batch` and :meth:`frame_coupling_batch`). Valid for frame motions
+        in the beam's plane (the planar arms): a spatial motion needs the out-of-plane terms of
+        :class:`~pinflex.model.spatial_beam.SpatialBeam`."""
+        n = int(self.n_modes)
+        g1, g2 = np.zeros((6, 6, n)), np.zeros((6, 6, n, n))
+        c0, c1 = np.zeros((6, n)), np.zeros((6, n, n))
+        g1[V1, W3] = g1[W3, V1] = -self.line_a
+        g2[W3, W3] = self.line_modal_mass
+        c0[V2], c0[W3] = self.line_a, self.line_b
+        if self.geometric_stiffening:
+            h0, h1 = self._foreshortening
+            g2[V2, W3] = g2[W3, V2] = -0.5 * h0
+            g2[W3, W3] = g2[W3, W3] - h1
+            c1[V1] = -h0
+        return LineMass(g1, g2, c0, c1, self.line_modal_mass.copy(), self.stiffness.copy(),
+                        self.damping.copy())
 
     # ------------------------------------------------------------------ shapes
     def mode_shapes(self, x: np.ndarray, derivative: int = 0) -> np.ndarray:

@@ -1,6 +1,5 @@
 r"""The line mass of a spatial flexible link in its moving clamp frame: bending in two planes
-and torsion (docs/design/spatial_links.md, section 3.4; issue 15's first piece, not yet used
-by :class:`~pinflex.model.arm.FlexibleArm`).
+and torsion (docs/design/spatial_links.md, section 3.4).
 
 The beam runs along x of its clamp frame c, from the clamp to x = L. It deflects by
 v(x) = psi_y(x)^T phi_y along y and w(x) = psi_z(x)^T phi_z along z (two
@@ -40,23 +39,21 @@ from scipy.linalg import block_diag
 
 from ..errors import ModelError
 from .beam import EulerBernoulliBeam
+from .line_mass import V1, V2, V3, W1, W2, W3, LineMass
 from .torsion import TorsionShaft
 
 __all__ = ["SpatialBeam"]
 
-V1, V2, V3, W1, W2, W3 = range(6)
-
-
 @dataclass(frozen=True)
 class SpatialBeam:
     """A beam along x of its clamp frame: ``bending_y`` (deflection along y), ``bending_z``
-    (along z), ``torsion`` (about x, or None: rigid in torsion). Both bending families share the
-    beam's length, line mass and tip mass (each has its own EI and tip rotary inertia, about z
-    and y respectively); the shaft shares the length. Modal coordinates q = [phi_y, phi_z,
-    theta] (module docstring)."""
+    (along z, or None: rigid in that plane), ``torsion`` (about x, or None: rigid in torsion).
+    Both bending families share the beam's length, line mass and tip mass (each has its own EI
+    and tip rotary inertia, about z and y respectively); the shaft shares the length. Modal
+    coordinates q = [phi_y, phi_z, theta] (module docstring)."""
 
     bending_y: EulerBernoulliBeam
-    bending_z: EulerBernoulliBeam
+    bending_z: EulerBernoulliBeam | None = None
     torsion: TorsionShaft | None = None
 
     n_y: int = field(init=False, repr=False)
@@ -66,98 +63,105 @@ class SpatialBeam:
     line_modal_mass: np.ndarray = field(init=False, repr=False)
     stiffness: np.ndarray = field(init=False, repr=False)
     damping: np.ndarray = field(init=False, repr=False)
+    _line: LineMass = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         _check_families(self.bending_y, self.bending_z, self.torsion)
         set_ = object.__setattr__
-        y, z, shaft = self.bending_y, self.bending_z, self.torsion
-        set_(self, "n_y", int(y.n_modes))
-        set_(self, "n_z", int(z.n_modes))
-        set_(self, "n_modes", self.n_y + self.n_z + (0 if shaft is None else int(shaft.n_modes)))
-        quadrature = y if y.n_modes >= z.n_modes else z     # exact for the longer family
-        x, weights = quadrature.quadrature()
-        set_(self, "cross_mass", y.mass_per_length * (y.mode_shapes(x) * weights)
-             @ z.mode_shapes(x).T)
-        twist = [] if shaft is None else [shaft]
-        set_(self, "line_modal_mass", block_diag(
-            y.line_modal_mass, z.line_modal_mass, *(s.line_modal_mass for s in twist)))
-        set_(self, "stiffness", block_diag(y.stiffness, z.stiffness,
-                                           *(s.stiffness for s in twist)))
-        set_(self, "damping", block_diag(y.damping, z.damping, *(s.damping for s in twist)))
+        families = self._families()
+        set_(self, "n_y", int(self.bending_y.n_modes))
+        set_(self, "n_z", 0 if self.bending_z is None else int(self.bending_z.n_modes))
+        set_(self, "n_modes", sum(int(f.n_modes) for f in families))
+        set_(self, "cross_mass", self._cross_mass())
+        for name in ("line_modal_mass", "stiffness", "damping"):
+            set_(self, name, block_diag(*(getattr(f, name) for f in families)))
         for name in ("cross_mass", "line_modal_mass", "stiffness", "damping"):
             getattr(self, name).setflags(write=False)
+        set_(self, "_line", self._line_mass())
+
+    def _families(self) -> list:
+        return [f for f in (self.bending_y, self.bending_z, self.torsion) if f is not None]
+
+    def _cross_mass(self) -> np.ndarray:
+        """M_yz = int rho A psi_y psi_z^T (n_y, n_z) kg."""
+        y, z = self.bending_y, self.bending_z
+        if z is None:
+            return np.zeros((self.n_y, 0))
+        x, weights = (y if y.n_modes >= z.n_modes else z).quadrature()   # exact for both
+        return y.mass_per_length * (y.mode_shapes(x) * weights) @ z.mode_shapes(x).T
+
+    def _line_mass(self) -> LineMass:
+        """The tensors of G and C (module docstring) for :class:`LineMass`."""
+        n, ny, nz = self.n_modes, self.n_y, self.n_z
+        y_, z_, t_ = slice(0, ny), slice(ny, ny + nz), slice(ny + nz, n)
+        g1, g2 = np.zeros((6, 6, n)), np.zeros((6, 6, n, n))
+        c0, c1 = np.zeros((6, n)), np.zeros((6, n, n))
+        y = self.bending_y
+        for (i, j), value in (((V1, W3), -y.line_a), ((V3, W1), y.line_a),
+                              ((W1, W2), -y.line_b)):
+            g1[i, j, y_] = g1[j, i, y_] = value
+        for row in (W1, W3):
+            g2[row, row, y_, y_] = y.line_modal_mass
+        c0[V2, y_], c0[W3, y_] = y.line_a, y.line_b
+        z = self.bending_z
+        if z is not None:
+            for (i, j), value in (((V1, W2), z.line_a), ((V2, W1), -z.line_a),
+                                  ((W1, W3), -z.line_b)):
+                g1[i, j, z_] = g1[j, i, z_] = value
+            for row in (W1, W2):
+                g2[row, row, z_, z_] = z.line_modal_mass
+            cross = self.cross_mass                       # G[W2, W3] = -phi_y^T M_yz phi_z
+            g2[W2, W3, y_, z_] = g2[W3, W2, y_, z_] = -0.5 * cross
+            g2[W2, W3, z_, y_] = g2[W3, W2, z_, y_] = -0.5 * cross.T
+            c0[V3, z_], c0[W2, z_] = z.line_a, -z.line_b
+            c1[W1, y_, z_], c1[W1, z_, y_] = -cross, cross.T   # the planes' gyroscopic coupling
+        if self.torsion is not None:
+            c0[W1, t_] = self.torsion.line_c
+        return LineMass(g1, g2, c0, c1, self.line_modal_mass.copy(), self.stiffness.copy(),
+                        self.damping.copy())
+
+    def line_mass(self) -> LineMass:
+        """The beam's line mass (:class:`~pinflex.model.line_mass.LineMass`)."""
+        return self._line
 
     @property
     def natural_frequencies(self) -> np.ndarray:
         """Bending along y, along z, then torsion (rad/s), each family in increasing order."""
-        twist = [] if self.torsion is None else [self.torsion.natural_frequencies]
-        return np.concatenate([self.bending_y.natural_frequencies,
-                               self.bending_z.natural_frequencies, *twist])
-
-    def _split(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return q[..., :self.n_y], q[..., self.n_y:self.n_y + self.n_z]
+        return np.concatenate([f.natural_frequencies for f in self._families()])
 
     def frame_inertia_batch(self, q: np.ndarray) -> np.ndarray:
         """G(q) (m, 6, 6) at modal states q (m, n_modes) (module docstring)."""
-        y, z = self.bending_y, self.bending_z
-        phi_y, phi_z = self._split(q)
-        s_y, s_z = phi_y @ y.line_a, phi_z @ z.line_a
-        t_y, t_z = phi_y @ y.line_b, phi_z @ z.line_b
-        spin_y = np.vecdot(phi_y @ y.line_modal_mass, phi_y)
-        spin_z = np.vecdot(phi_z @ z.line_modal_mass, phi_z)
-        inertia = np.zeros((len(q), 6, 6))
-        for (i, j), value in (((V1, W2), s_z), ((V1, W3), -s_y), ((V2, W1), -s_z),
-                              ((V3, W1), s_y), ((W1, W2), -t_y), ((W1, W3), -t_z),
-                              ((W2, W3), -np.vecdot(phi_y @ self.cross_mass, phi_z))):
-            inertia[:, i, j] = inertia[:, j, i] = value
-        inertia[:, W1, W1] = spin_y + spin_z
-        inertia[:, W2, W2] = spin_z
-        inertia[:, W3, W3] = spin_y
-        return inertia
+        return self._line.inertia(q)
 
     def frame_coupling_batch(self, q: np.ndarray) -> np.ndarray:
         """C(q) (m, 6, n_modes) at modal states q (m, n_modes) (module docstring)."""
-        y, z, ny, nz = self.bending_y, self.bending_z, self.n_y, self.n_z
-        phi_y, phi_z = self._split(q)
-        coupling = np.zeros((len(q), 6, self.n_modes))
-        coupling[:, V2, :ny] = y.line_a
-        coupling[:, W3, :ny] = y.line_b
-        coupling[:, V3, ny:ny + nz] = z.line_a
-        coupling[:, W2, ny:ny + nz] = -z.line_b
-        coupling[:, W1, :ny] = -(phi_z @ self.cross_mass.T)
-        coupling[:, W1, ny:ny + nz] = phi_y @ self.cross_mass
-        if self.torsion is not None:
-            coupling[:, W1, ny + nz:] = self.torsion.line_c
-        return coupling
+        return self._line.coupling(q)
 
     def deformation_kinetic_energy(self, velocity: np.ndarray, q: np.ndarray,
                                    dq: np.ndarray) -> float:
         """Delta T (J) for the clamp frame's velocity nu = (V, omega) (6,) in its own axes."""
-        inertia = self.frame_inertia_batch(q[None])[0]
-        coupling = self.frame_coupling_batch(q[None])[0]
-        return float(0.5 * velocity @ inertia @ velocity + velocity @ coupling @ dq
-                     + 0.5 * dq @ self.line_modal_mass @ dq)
+        return float(self._line.kinetic_energy(velocity[None], q[None], dq[None])[0])
 
     def deformation_potential_energy(self, gravity_local: np.ndarray, q: np.ndarray) -> float:
         """1/2 q^T K q - g_y a_y^T phi_y - g_z a_z^T phi_z (J), g (3,) in the clamp frame's axes
         (the line's share; the tip mass is a body of the rigid chain)."""
-        phi_y, phi_z = self._split(q)
-        return float(0.5 * q @ self.stiffness @ q - gravity_local[1] * (self.bending_y.line_a
-                                                                         @ phi_y)
-                     - gravity_local[2] * (self.bending_z.line_a @ phi_z))
+        return float(self._line.potential_energy(gravity_local[None], q[None])[0])
 
 
 def _check_families(y: object, z: object, shaft: object) -> None:
     """One beam: both bending families of the same line and tip mass, the shaft as long."""
-    if not (isinstance(y, EulerBernoulliBeam) and isinstance(z, EulerBernoulliBeam)):
-        raise ModelError("a spatial beam's bending families must be EulerBernoulliBeam")
+    if not (isinstance(y, EulerBernoulliBeam)
+            and (z is None or isinstance(z, EulerBernoulliBeam))):
+        raise ModelError("a spatial beam's bending families must be EulerBernoulliBeam "
+                         "(the one along z may be None)")
     if shaft is not None and not isinstance(shaft, TorsionShaft):
         raise ModelError("a spatial beam's torsion must be a TorsionShaft or None")
     for name in ("length", "mass_per_length", "tip_mass"):
-        if not np.isclose(getattr(y, name), getattr(z, name), rtol=1e-12, atol=0.0):
+        if z is not None and not np.isclose(getattr(y, name), getattr(z, name), rtol=1e-12,
+                                            atol=0.0):
             raise ModelError(f"the bending families of a spatial beam differ in {name}: "
                              f"{getattr(y, name)!r} along y, {getattr(z, name)!r} along z")
-    if y.geometric_stiffening or z.geometric_stiffening:
+    if y.geometric_stiffening or (z is not None and z.geometric_stiffening):
         raise ModelError("geometric stiffening is not available for a spatial beam yet")
     if shaft is not None and not np.isclose(shaft.length, y.length, rtol=1e-12, atol=0.0):
         raise ModelError(f"the torsion shaft's length {shaft.length!r} m is not the beam's "
