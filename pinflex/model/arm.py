@@ -27,16 +27,17 @@ one it uses the arm's own, so the arm is not thread-safe unless each thread brin
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError, ModelError, NonFiniteError
-from .beam import AX, AY, EulerBernoulliBeam
-from .chain import SLOPE
+from .beam import EulerBernoulliBeam
 from .checks import real_array
+from .line_mass import LineMass
+from .spatial_beam import SpatialBeam
 
 __all__ = [
     "MODELS_DIR",
@@ -47,12 +48,6 @@ __all__ = [
     "bundled_model",
     "load_paper_arm",
 ]
-
-# Rows of a 6D Pinocchio motion or force (linear xyz, angular xyz) that live in the plane, and
-# the same rows of a velocity and an acceleration stacked into 12.
-_PLANAR = [0, 1, 5]
-_PLANAR_MOTION = np.array([0, 1, 5, 6, 7, 11])
-
 
 def _models_dir() -> Path:
     package = Path(__file__).resolve().parent.parent
@@ -66,22 +61,33 @@ def _models_dir() -> Path:
 MODELS_DIR = _models_dir()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class FlexibleLink:
     """One flexible link of an arm: its beam and where it sits.
 
-    name: the URDF link; joint: the index in theta of the joint that turns it; modes: the slice
-    of phi holding its modal coordinates; frame, pin_joint: its frame and joint in the extended
-    Pinocchio model; deflection_joint: the Pinocchio joint of its tip deflection.
+    name: the URDF link; beam: an EulerBernoulliBeam (bending in the link's xy plane) or a
+    SpatialBeam; joint: the index in theta of the joint that turns it; modes: the slice of phi
+    holding its modal coordinates; frame, pin_joint: its frame and joint in the extended
+    Pinocchio model; deflection_joint: the Pinocchio joint of its first tip joint; clamp (6, 6):
+    X = Ad(c^M_j), which takes the joint's LOCAL motion to the clamp frame's (the beam along
+    its x axis), and clamp_rotation (3, 3) the clamp frame's axes in the joint's; line: the
+    beam's :class:`~pinflex.model.line_mass.LineMass`.
     """
 
     name: str
-    beam: EulerBernoulliBeam
+    beam: EulerBernoulliBeam | SpatialBeam
     joint: int
     modes: slice
     frame: int
     pin_joint: int
     deflection_joint: int
+    clamp: np.ndarray = field(default_factory=lambda: np.eye(6))
+    clamp_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+    line: LineMass | None = None
+
+    def __post_init__(self) -> None:
+        if self.line is None:
+            object.__setattr__(self, "line", self.beam.line_mass())
 
 
 class ArmData:
@@ -114,9 +120,9 @@ class _FrameMotion:
 
 @dataclass
 class _BeamFrame:
-    """A flexible link's frame motion [v_x, v_y, omega, a_x, a_y, domega] (LOCAL, gravity
-    folded into a_x, a_y) at m states, (m, 6); with derivatives also d motion / d q and
-    d motion / d dq (m, 6, n) and the planar Jacobian J (m, 3, n), all in the arm's q."""
+    """A flexible link's clamp frame motion [nu, alpha] (LOCAL, gravity folded into alpha's
+    linear part, alpha_V - R^T g) at m states, (m, 12); with derivatives also d motion / d q and
+    d motion / d dq (m, 12, n) and the clamp frame's Jacobian J (m, 6, n), all in the arm's q."""
 
     motion: np.ndarray
     d_q: np.ndarray | None = None
@@ -184,15 +190,16 @@ class FlexibleArm:
         #: the Pinocchio joints of theta_1..theta_N in the extended model
         self.pin_joints = list(joint_ids)
         self.gravity = np.array(model.gravity.linear)
-        # Every axis is parallel to base z, so the links only turn about z and a gravity along
-        # z has no in-plane component in any pose.
-        self._in_plane_gravity = bool(np.any(self.gravity[:2] != 0.0))
+        #: every joint of the extended model turns about the base z axis (the planar arms)
+        self.is_planar = _turns_about_z_only(model)
+        # A gravity along the axis of every joint keeps its direction in every link frame, so
+        # the links' frames need no orientation for it (the planar arms under gravity along z).
+        self._gravity_turns = bool(np.any(self.gravity != 0.0)) and not (
+            self.is_planar and not np.any(self.gravity[:2] != 0.0))
         self._theta_v = np.array([model.joints[j].idx_v for j in joint_ids])
         self.coordinate_map = self._coordinate_map()
         self.coordinate_map.setflags(write=False)
-        self.deflection_matrix = np.zeros((len(self.flexible_links), self.n_modes))
-        for row, link in enumerate(self.flexible_links):
-            self.deflection_matrix[row, link.modes] = 1.0
+        self.deflection_matrix = self._deflection_matrix()
         self.deflection_matrix.setflags(write=False)
         self.tip_frame = tip_frame
         self._lower = np.tril_indices(model.nv, -1)
@@ -211,17 +218,27 @@ class FlexibleArm:
         self._data = self.create_data()
 
     def _coordinate_map(self) -> np.ndarray:
-        """S (nv_p, n): theta_i at its joint; a tip deflection sum_j phi_j; a slope
-        sum_j psi_j'(L) phi_j."""
+        """S (nv_p, n): theta_i at its joint; each tip joint its beam's row
+        (:meth:`EulerBernoulliBeam.tip_coordinates`: a deflection sum_j phi_j, a slope
+        sum_j psi_j'(L) phi_j, a twist sum_k theta_k)."""
         s = np.zeros((self.model.nv, self.nq))
         s[self._theta_v, np.arange(self.n_joints)] = 1.0
         for link in self.flexible_links:
             columns = np.arange(self.nq)[self.n_joints:][link.modes]
-            deflection = self.model.joints[link.deflection_joint].idx_v
-            slope = self.model.joints[self.model.getJointId(link.name + SLOPE)].idx_v
-            s[deflection, columns] = 1.0
-            s[slope, columns] = link.beam.tip_slopes
+            for kind, row in link.beam.tip_coordinates().items():
+                joint = self.model.getJointId(f"{link.name}__tip_{kind}")
+                s[self.model.joints[joint].idx_v, columns] = row
         return s
+
+    def _deflection_matrix(self) -> np.ndarray:
+        """D (F, M): the tip deflections, each link's in its bending directions with modes
+        (its y, then its z), in chain order: delta = D phi."""
+        rows = []
+        for link in self.flexible_links:
+            row = np.zeros((len(link.beam.deflection_rows), self.n_modes))
+            row[:, link.modes] = link.beam.deflection_rows
+            rows.append(row)
+        return np.concatenate(rows)
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -427,13 +444,11 @@ class FlexibleArm:
         kinetic = pin.computeKineticEnergy(model, d, qp, vp)
         potential = pin.computePotentialEnergy(model, d, qp)
         for link in self.flexible_links:
-            phi, dphi = q[nj:][link.modes], dq[nj:][link.modes]
-            velocity = pin.getFrameVelocity(model, d, link.frame, pin.LOCAL)
-            gravity_local = d.oMi[link.pin_joint].rotation.T @ self.gravity
-            kinetic += link.beam.deformation_kinetic_energy(
-                np.array([velocity.linear[0], velocity.linear[1], velocity.angular[2]]),
-                phi, dphi)
-            potential += link.beam.deformation_potential_energy(gravity_local, phi)
+            phi, dphi = q[nj:][link.modes][None], dq[nj:][link.modes][None]
+            velocity = link.clamp @ d.v[link.pin_joint].vector          # the clamp frame's
+            gravity_local = (d.oMi[link.pin_joint].rotation @ link.clamp_rotation).T @ self.gravity
+            kinetic += link.line.kinetic_energy(velocity[None], phi, dphi)[0]
+            potential += link.line.potential_energy(gravity_local[None], phi)[0]
         return float(kinetic), float(potential)
 
     # ------------------------------------------------------------------ acceleration control
@@ -533,8 +548,8 @@ class FlexibleArm:
         wrenches, out_modal = [], np.zeros((len(q), self.n_modes))
         for link, frame in zip(self.flexible_links, frames):
             phi, dphi, ddphi = (z[:, nj:][:, link.modes] for z in (q, dq, ddq))
-            wrenches.append(link.beam.frame_wrench(frame.motion, phi, dphi, ddphi))
-            out_modal[:, link.modes] = link.beam.modal_residual(frame.motion, phi, dphi, ddphi)
+            wrenches.append(link.line.wrench(frame.motion, phi, dphi, ddphi))
+            out_modal[:, link.modes] = link.line.modal_residual(frame.motion, phi, dphi, ddphi)
         result = self._rnea_batch(data, qp, vp, ap, wrenches) @ smap
         result[:, nj:] += out_modal
         return result
@@ -557,25 +572,25 @@ class FlexibleArm:
         bias = None if dq is None else tau @ smap
         for link, raw in zip(self.flexible_links, raws):
             rows = np.arange(nj, self.nq)[link.modes]
-            jacobian, phi = raw.jacobian[:, _PLANAR] @ smap, q[:, rows]
+            jacobian, phi = link.clamp @ raw.jacobian @ smap, q[:, rows]
             self._add_line_inertia(mass, link, jacobian, phi)
             if dq is None:
                 continue
             motion = np.concatenate((np.einsum("kij,kj->ki", jacobian, dq),       # v = J dq
-                                     raw.acceleration[:, _PLANAR]), axis=1)
+                                     raw.acceleration @ link.clamp.T), axis=1)
             dphi, rest = dq[:, rows], np.zeros_like(phi)
-            wrench = link.beam.frame_wrench(motion, phi, dphi, rest)
+            wrench = link.line.wrench(motion, phi, dphi, rest)
             bias += np.einsum("kji,kj->ki", jacobian, wrench)                    # J^T W
-            bias[:, rows] += link.beam.modal_residual(motion, phi, dphi, rest)
+            bias[:, rows] += link.line.modal_residual(motion, phi, dphi, rest)
             frames.append(_BeamFrame(motion, jacobian=jacobian))
         return _Evaluation(0.5 * (mass + np.swapaxes(mass, 1, 2)), bias, frames)
 
     def _rigid_pass(self, data: ArmData, qp: np.ndarray, vp: np.ndarray | None
                     ) -> tuple[np.ndarray, np.ndarray | None, list[_FrameMotion]]:
         """One Pinocchio pass per state of the extended model: the CRBA (m, nv_p, nv_p) and each
-        flexible link's LOCAL Jacobian (m, 6, nv_p); with vp also the RNEA at zero acceleration
-        without external forces (m, nv_p) and each link's LOCAL acceleration there (m, 6), gravity
-        folded in as in the RNEA (a - R^T g); its velocity is J v_p."""
+        flexible link's joint's LOCAL Jacobian (m, 6, nv_p); with vp also the RNEA at zero
+        acceleration without external forces (m, nv_p) and each link's joint's LOCAL acceleration
+        there (m, 6), gravity folded in as in the RNEA (a - R^T g); its velocity is J v_p."""
         model, d = self.model, data.pin
         m, nv = len(qp), model.nv
         rigid, tau = np.empty((m, nv, nv)), None
@@ -589,7 +604,7 @@ class FlexibleArm:
                 # the RNEA at zero acceleration; leaves the CRBA's placements and Jacobians
                 tau[k] = pin.nonLinearEffects(model, d, qp[k], vp[k])
             for link, raw in zip(self.flexible_links, raws):
-                raw.jacobian[k] = pin.getFrameJacobian(model, d, link.frame, local)
+                raw.jacobian[k] = pin.getJointJacobian(model, d, link.pin_joint, local)
                 if vp is not None:
                     raw.acceleration[k] = accelerations[link.pin_joint].vector
         lower, upper = self._lower, self._lower[::-1]
@@ -598,14 +613,15 @@ class FlexibleArm:
 
     def _add_line_inertia(self, mass: np.ndarray, link: FlexibleLink, jacobian: np.ndarray,
                           phi: np.ndarray) -> None:
-        """B += [J^T G J, J^T C; C^T J, Mphi] of link f's line mass, J (m, 3, n) in q."""
-        beam, rows = link.beam, np.arange(self.n_joints, self.nq)[link.modes]
+        """B += [J^T G J, J^T C; C^T J, Mphi] of link f's line mass, J (m, 6, n) the clamp
+        frame's LOCAL Jacobian in q."""
+        line, rows = link.line, np.arange(self.n_joints, self.nq)[link.modes]
         jt = np.swapaxes(jacobian, 1, 2)
-        mass += jt @ beam.frame_inertia_batch(phi) @ jacobian
-        coupling = jt @ beam.frame_coupling_batch(phi)                # (m, n, M_f)
+        mass += jt @ line.inertia(phi) @ jacobian
+        coupling = jt @ line.coupling(phi)                            # (m, n, M_f)
         mass[:, :, rows] += coupling
         mass[:, rows, :] += np.swapaxes(coupling, 1, 2)
-        mass[:, rows[:, None], rows] += beam.line_modal_mass
+        mass[:, rows[:, None], rows] += line.modal_mass
 
     def _inverse_dynamics_derivatives(self, data: ArmData, q: np.ndarray, dq: np.ndarray,
                                       ddq: np.ndarray, frames: list[_BeamFrame]) -> np.ndarray:
@@ -620,25 +636,26 @@ class FlexibleArm:
         smap, motions, lines = self.coordinate_map, [], []
         for link, frame in zip(self.flexible_links, frames):
             motion = frame.motion.copy()
-            motion[:, 3:] += np.einsum("kij,kj->ki", frame.jacobian, ddq)
+            motion[:, 6:] += np.einsum("kij,kj->ki", frame.jacobian, ddq)
             motions.append(motion)
             lines.append(self._line_derivatives(link, motion, q, dq, ddq))
         dtau_dq, dtau_dv, raws = self._rnea_derivatives_batch(
             data, q @ smap.T, dq @ smap.T, ddq @ smap.T, [line[0] for line in lines])
         partial = np.concatenate((smap.T @ dtau_dq @ smap, smap.T @ dtau_dv @ smap), axis=2)
         for link, raw, motion, line in zip(self.flexible_links, raws, motions, lines):
-            self._add_line_partials(partial, link, self._frame_derivatives(raw, motion), line)
+            self._add_line_partials(partial, link, self._frame_derivatives(link, raw, motion),
+                                    line)
         return partial
 
     def _line_derivatives(self, link: FlexibleLink, motion: np.ndarray, q: np.ndarray,
                           dq: np.ndarray, ddq: np.ndarray) -> tuple:
-        """Link f's wrench (m, 3) at its frame's ``motion`` (m, 6), with the partials of the
-        wrench and of its modal rows by (motion, phi, dphi) (:mod:`pinflex.model.beam`)."""
+        """Link f's wrench (m, 6) at its clamp frame's ``motion`` (m, 12), with the partials of
+        the wrench and of its modal rows by (motion, phi, dphi) (:mod:`pinflex.model.line_mass`)."""
         rows = np.arange(self.n_joints, self.nq)[link.modes]
         phi, dphi, ddphi = q[:, rows], dq[:, rows], ddq[:, rows]
-        wrench, w_motion, w_phi, w_dphi, _ = link.beam.frame_wrench_derivatives(
+        wrench, w_motion, w_phi, w_dphi, _ = link.line.wrench_derivatives(
             motion, phi, dphi, ddphi)
-        r_motion, r_phi, r_dphi, _ = link.beam.modal_residual_derivatives(motion, phi)
+        r_motion, r_phi, r_dphi, _ = link.line.modal_residual_derivatives(motion, phi, dphi)
         return wrench, (w_motion, w_phi, w_dphi), (r_motion, r_phi, r_dphi)
 
     def _add_line_partials(self, partial: np.ndarray, link: FlexibleLink, frame: _BeamFrame,
@@ -658,45 +675,51 @@ class FlexibleArm:
         total[:, :, self.nq + rows] += d_dphi
         return total
 
-    def _frame_derivatives(self, raw: _FrameMotion, motion: np.ndarray) -> _BeamFrame:
-        """A link's frame at its ``motion`` with the derivatives in the arm's q from
-        Pinocchio's raw ones, gravity folded in as in the RNEA."""
-        smap = self.coordinate_map
-        jacobian = raw.jacobian[:, _PLANAR] @ smap          # d nu / d dq = d dnu / d ddq
-        d_q = np.concatenate((raw.v_dq[:, _PLANAR], raw.a_dq[:, _PLANAR]), axis=1) @ smap
-        d_dq = np.concatenate((jacobian, raw.a_dv[:, _PLANAR] @ smap), axis=1)
+    def _frame_derivatives(self, link: FlexibleLink, raw: _FrameMotion,
+                           motion: np.ndarray) -> _BeamFrame:
+        """A link's clamp frame at its ``motion`` with the derivatives in the arm's q from
+        Pinocchio's raw ones of its joint (taken to the clamp frame by X = link.clamp), gravity
+        folded in as in the RNEA: d(R^T g)/dq_k = (R^T g) x j_k, j_k the LOCAL angular Jacobian's
+        column (dR/dq_k = R [j_k]x)."""
+        smap, clamp = self.coordinate_map, link.clamp
+        jacobian = clamp @ raw.jacobian @ smap              # d nu / d dq = d alpha / d ddq
+        d_q = np.concatenate((clamp @ raw.v_dq, clamp @ raw.a_dq), axis=1) @ smap
+        d_dq = np.concatenate((jacobian, clamp @ raw.a_dv @ smap), axis=1)
         if raw.rotation is not None:
-            # d(R^T g)/d angle = (g_y, -g_x) in the frame; the accelerations carry -R^T g.
-            gravity_local = np.einsum("kji,j->ki", raw.rotation, self.gravity)[:, :2]
-            rotation_rate = jacobian[:, 2]                  # d(frame angle) / d q
-            d_q[:, AX] -= gravity_local[:, 1:2] * rotation_rate
-            d_q[:, AY] += gravity_local[:, 0:1] * rotation_rate
+            gravity_local = self._clamp_gravity(link, raw.rotation)
+            d_q[:, 6:9] -= np.cross(gravity_local[:, :, None], jacobian[:, 3:], axis=1)
         return _BeamFrame(motion, d_q, d_dq, jacobian)
+
+    def _clamp_gravity(self, link: FlexibleLink, rotation: np.ndarray) -> np.ndarray:
+        """R_c^T g (m, 3): gravity in the clamp frame's axes, from its joint's rotations
+        (m, 3, 3)."""
+        return np.einsum("ji,klj,l->ki", link.clamp_rotation, rotation, self.gravity)
 
     def _beam_frames(self, data: ArmData, qp: np.ndarray, vp: np.ndarray,
                      ap: np.ndarray) -> list[_BeamFrame]:
-        """Each flexible link's frame motion at m states of the extended model, gravity folded
-        in as in the RNEA, (a_x, a_y) -= (R^T g)_xy."""
+        """Each flexible link's clamp frame motion at m states of the extended model, gravity
+        folded in as in the RNEA, alpha_V -= R_c^T g."""
         frames = []
-        for raw in self._frame_motions(data, qp, vp, ap):
-            motion = np.concatenate((raw.velocity, raw.acceleration), axis=1)[:, _PLANAR_MOTION]
+        for link, raw in zip(self.flexible_links, self._frame_motions(data, qp, vp, ap)):
+            motion = np.concatenate((raw.velocity, raw.acceleration), axis=1)
+            motion = np.concatenate((motion[:, :6] @ link.clamp.T, motion[:, 6:] @ link.clamp.T),
+                                    axis=1)
             if raw.rotation is not None:
-                motion[:, 3:5] -= np.einsum("kji,j->ki", raw.rotation, self.gravity)[:, :2]
+                motion[:, 6:9] -= self._clamp_gravity(link, raw.rotation)
             frames.append(_BeamFrame(motion))
         return frames
 
     def _frame_motions(self, data: ArmData, qp: np.ndarray, vp: np.ndarray,
                        ap: np.ndarray) -> list[_FrameMotion]:
-        """Pinocchio's spatial motion of every flexible link's frame in its LOCAL axes at m
+        """Pinocchio's spatial motion of every flexible link's joint in its LOCAL axes at m
         states, one pass per state that only calls Pinocchio and stores its raw output."""
         model, d = self.model, data.pin
         m, nv = len(qp), model.nv
-        raws = [_blank_motion(m, nv, False, False, self._in_plane_gravity)
+        raws = [_blank_motion(m, nv, False, False, self._gravity_turns)
                 for _ in self.flexible_links]
         for k in range(m):
             pin.forwardKinematics(model, d, qp[k], vp[k], ap[k])
-            # a flexible link's frame is its joint's (checked on loading): the joint's LOCAL
-            # motion is the frame's, without the frame's placement computed
+            # the joint's LOCAL motion; the link's clamp frame is fixed on its body
             for link, raw in zip(self.flexible_links, raws):
                 raw.velocity[k] = d.v[link.pin_joint].vector
                 raw.acceleration[k] = d.a[link.pin_joint].vector
@@ -732,13 +755,13 @@ class FlexibleArm:
         return raw
 
     def _external_forces(self, data: ArmData, wrenches: list[np.ndarray]) -> list[tuple]:
-        """Each link's planar wrench (m, 3) as the force pushing back on its joint: the
-        joint's entry of data.fext with its linear and angular parts (m, 3) per state."""
+        """Each link's wrench W (m, 6) on its clamp frame as the force pushing back on its
+        joint, -X^T W in the joint's axes: the joint's entry of data.fext with its linear and
+        angular parts (m, 3) per state."""
         forces = []
         for link, wrench in zip(self.flexible_links, wrenches):
-            linear, angular = np.zeros((len(wrench), 3)), np.zeros((len(wrench), 3))
-            linear[:, :2], angular[:, 2] = -wrench[:, :2], -wrench[:, 2]
-            forces.append((data.fext[link.pin_joint], linear, angular))
+            force = -wrench @ link.clamp
+            forces.append((data.fext[link.pin_joint], force[:, :3].copy(), force[:, 3:].copy()))
         return forces
 
     def _rnea_batch(self, data: ArmData, qp: np.ndarray, vp: np.ndarray, ap: np.ndarray,
@@ -764,7 +787,7 @@ class FlexibleArm:
         model, d = self.model, data.pin
         m, nv, local = len(qp), model.nv, pin.LOCAL
         forces = self._external_forces(data, wrenches)
-        raws = [_blank_motion(m, nv, True, True, self._in_plane_gravity)
+        raws = [_blank_motion(m, nv, True, True, self._gravity_turns)
                 for _ in self.flexible_links]
         dtau_dq, dtau_dv, placements = np.empty((m, nv, nv)), np.empty((m, nv, nv)), d.oMi
         for k in range(m):
@@ -857,6 +880,15 @@ def _blank_motion(m: int, nv: int, jacobian: bool, derivatives: bool,
     if placement:
         raw.origin, raw.rotation = np.empty((m, 3)), np.empty((m, 3, 3))
     return raw
+
+
+def _turns_about_z_only(model: pin.Model) -> bool:
+    """Whether every joint of ``model`` turns about the base z axis (or slides) at q = 0, so
+    that its links only ever turn about z: the planar arms."""
+    data = model.createData()
+    pin.computeJointJacobians(model, data, pin.neutral(model))
+    axes = data.J.reshape(6, model.nv)[3:5]              # world angular x, y of each column
+    return bool(np.all(np.abs(axes) < 1e-12))
 
 
 def _perpendicular(vector: np.ndarray) -> np.ndarray:

@@ -495,6 +495,16 @@ class EulerBernoulliBeam(_MovingFrameTerms):
             h.setflags(write=False)
         return h0, h1
 
+    def tip_coordinates(self) -> dict[str, np.ndarray]:
+        """The rows of S (:mod:`pinflex.model.chain`) by tip joint kind: the deflection
+        sum_j psi_j(L) phi_j = sum_j phi_j and the slope sum_j psi_j'(L) phi_j, (M,) each."""
+        return {"deflection": np.ones(int(self.n_modes)), "slope": np.array(self.tip_slopes)}
+
+    @property
+    def deflection_rows(self) -> np.ndarray:
+        """The tip deflection's rows over the modal coordinates (1, M): delta = sum_j phi_j."""
+        return np.ones((1, int(self.n_modes)))
+
     def line_mass(self) -> LineMass:
         """The beam's line mass as the tensors of :class:`~pinflex.model.line_mass.LineMass`, in
         the planar rows (V1, V2, W3) of the 6-D frame motion: G[V1, W3] = -a.phi,

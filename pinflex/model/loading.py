@@ -21,7 +21,7 @@ from lxml import etree
 from ..errors import InputError, ModelError
 from .arm import _UNBOUNDED, FlexibleArm, FlexibleLink
 from .beam import MAX_MODES, modes_beyond_precision
-from .chain import DEFLECTION, TIP_BODY, deforming_chain, tip_load
+from .chain import TIP_BODY, TipChain, deforming_chain, tip_load
 from .checks import count, flag, non_negative
 from .description import (
     FlexibleLinkDescription,
@@ -61,7 +61,7 @@ def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = Non
     rigid = _build(root, path)
     rigid.gravity = g
     links = _check_planar_chain(rigid, description, source)
-    model = _build(deforming_chain(root, [(d.link, d.length) for d in links], source), path)
+    model = _build(deforming_chain(root, [_tip_chain(d) for d in links], source), path)
     model.gravity = g
     joint_ids = [model.getJointId(name) for name in list(rigid.names)[1:]]
     flexible, offset = [], 0
@@ -69,20 +69,29 @@ def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = Non
     dampings = _overrides(damping_ratio, len(links), "damping_ratio")
     stiffening = _overrides(geometric_stiffening, len(links), "geometric_stiffening")
     for item, link_modes, damping, stiff in zip(links, modes, dampings, stiffening):
-        deflection = model.getJointId(item.link + DEFLECTION)
-        load = tip_load(model, deflection)
+        chain = _tip_chain(item)
+        first = model.getJointId(f"{item.link}__tip_{chain.joints[0]}")
+        load = tip_load(model, first)
         beam = item.beam(n_modes=link_modes, damping_ratio=damping, tip_mass=load.mass,
                          tip_inertia=load.inertia, geometric_stiffening=stiff)
         frame = model.getFrameId(item.link, pin.BODY)
         pin_joint = model.frames[frame].parentJoint
+        clamp = model.frames[frame].placement * pin.SE3(chain.axes, np.zeros(3))
         flexible.append(FlexibleLink(item.link, beam, joint_ids.index(pin_joint),
                                      slice(offset, offset + beam.n_modes), frame, pin_joint,
-                                     deflection))
+                                     first, clamp=clamp.inverse().toActionMatrix(),
+                                     clamp_rotation=clamp.rotation.copy()))
         offset += beam.n_modes
     tip_frame = _tip_frame(model, description, links)
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     return cls(model, tuple(flexible), joint_ids, tip_frame, source=source,
                source_sha256=digest)
+
+
+def _tip_chain(item: FlexibleLinkDescription) -> TipChain:
+    """What the chain needs of a flexible link (:class:`~pinflex.model.chain.TipChain`): a
+    planar link bends along its y axis, its tip at (L, 0, z)."""
+    return TipChain(item.link, item.length)
 
 
 def _modes(value: object) -> int:

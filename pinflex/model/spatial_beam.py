@@ -120,6 +120,46 @@ class SpatialBeam:
         return LineMass(g1, g2, c0, c1, self.line_modal_mass.copy(), self.stiffness.copy(),
                         self.damping.copy())
 
+    def tip_coordinates(self) -> dict[str, np.ndarray]:
+        """The rows of S (:mod:`pinflex.model.chain`) by tip joint kind, (n_modes,) each: the
+        deflections along y and z (psi(L) = 1), their slopes psi'(L) and the twist (chi(L) = 1),
+        for the families the beam has."""
+        ny, nz, n = self.n_y, self.n_z, self.n_modes
+        y_, z_, t_ = slice(0, ny), slice(ny, ny + nz), slice(ny + nz, n)
+        rows = {}
+        for kind, columns, family, values in (
+                ("deflection", y_, self.bending_y, None),
+                ("deflection_2", z_, self.bending_z, None),
+                ("slope", y_, self.bending_y, "tip_slopes"),
+                ("slope_2", z_, self.bending_z, "tip_slopes"),
+                ("twist", t_, self.torsion, None)):
+            if family is not None:
+                rows[kind] = np.zeros(n)
+                rows[kind][columns] = 1.0 if values is None else getattr(family, values)
+        return rows
+
+    @property
+    def deflection_rows(self) -> np.ndarray:
+        """The tip deflections along y and along z (of the families the beam has) as rows over
+        the modal coordinates (1 or 2, n_modes): sum_j phi_yj and sum_j phi_zj."""
+        rows = self.tip_coordinates()
+        return np.stack([rows[kind] for kind in ("deflection", "deflection_2") if kind in rows])
+
+    @property
+    def length(self) -> float:
+        """L (m), the beam's."""
+        return self.bending_y.length
+
+    @property
+    def damping_ratio(self) -> float:
+        """zeta of the bending modes along y (the loader gives every family the link's)."""
+        return self.bending_y.damping_ratio
+
+    @property
+    def geometric_stiffening(self) -> bool:
+        """False: not available in 3-D yet."""
+        return False
+
     def line_mass(self) -> LineMass:
         """The beam's line mass (:class:`~pinflex.model.line_mass.LineMass`)."""
         return self._line
