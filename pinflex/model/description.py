@@ -46,6 +46,7 @@ from lxml import etree
 
 from ..errors import ModelError, PinflexError
 from .beam import MAX_MODES, EulerBernoulliBeam, modes_beyond_precision
+from .sections import Section, rectangle_section, tube_section
 
 if TYPE_CHECKING:
     import yourdfpy
@@ -491,6 +492,9 @@ class FlexibleLinkDescription:
     ``tip_load`` (mass kg, rotary inertia about the tip kg m^2): the load its modes are computed
     for, when the element gives one (``<tip_load mass= inertia=/>``); otherwise None, and the arm
     takes what the link carries in the stretched pose (docs/model.md, section 2).
+
+    ``flexural_rigidity`` and ``n_modes`` are plane 1's (the deflection along ``deflection``,
+    e1); a version-1 element is planar: axis x, e1 = y, no plane-2 or torsion data.
     """
 
     link: str
@@ -503,6 +507,25 @@ class FlexibleLinkDescription:
     payload_mass: float = 0.0
     tip_load: tuple[float, float] | None = None
     geometric_stiffening: bool = False
+    #: the ``<pinflex>`` version the element was read as: 1 (planar: the fields below keep
+    #: their defaults) or 2 (spatial)
+    version: int = 1
+    #: the beam's direction, a unit vector of the link frame
+    axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    #: e1, the direction of the plane-1 deflection (a unit vector of the link frame, _|_ axis)
+    deflection: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    #: EI_2 (N m^2), for the deflection along e2 = axis x e1; version 2 always gives it
+    flexural_rigidity_2: float | None = None
+    #: the modes of the deflection along e2
+    n_modes_2: int = 0
+    #: GJ (N m^2), None when the section gives none (rigid in torsion)
+    torsional_rigidity: float | None = None
+    #: rho I_p (kg m), the section's polar inertia per length; None when not given
+    polar_inertia_per_length: float | None = None
+    #: the torsion modes (0: rigid in torsion)
+    torsion_modes: int = 0
+    #: the share of the rigid remainder's mass carried at the beam's tip (version 2), in [0, 1]
+    tip_fraction: float = 0.0
 
     def beam(self, n_modes: int | None = None, damping_ratio: float | None = None,
              tip_mass: float = 0.0, tip_inertia: float = 0.0,
@@ -550,16 +573,19 @@ def parse_urdf_file(path: str | Path) -> etree._ElementTree:
 
 
 def read_pinflex(root: etree._Element, source: str = "URDF") -> PinflexDescription:
-    """Read and check the ``<pinflex>`` element of a parsed URDF ``<robot>``: one or more
-    ``<flexible_link>`` elements, each naming a different link, and an optional gravity."""
+    """Read and check the ``<pinflex>`` element of a parsed URDF ``<robot>``: its version ("1",
+    "2" or absent, which is "1"), one or more ``<flexible_link>`` elements, each naming a
+    different link, and an optional gravity. An overlay's ``<base>`` must have been resolved
+    first (:func:`pinflex.model.overlay.resolve_overlay`)."""
     extension = root.find("pinflex")
     if extension is None:
         raise ModelError(f"{source} has no <pinflex> element, so no link is marked flexible "
                          "(see pinflex.model.description for its format)")
+    version = _pinflex_version(extension, source)
     elements = extension.findall("flexible_link")
     if not elements:
         raise ModelError(f"{source}: <pinflex> has no <flexible_link> element")
-    links = tuple(_read_flexible_link(root, element, source) for element in elements)
+    links = tuple(_read_flexible_link(root, element, source, version) for element in elements)
     names = [link.link for link in links]
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
@@ -579,8 +605,22 @@ def read_pinflex(root: etree._Element, source: str = "URDF") -> PinflexDescripti
     return PinflexDescription(links, gravity, tip)
 
 
+def _pinflex_version(extension: etree._Element, source: str) -> int:
+    """The ``version`` attribute of ``<pinflex>``: 1 (also when absent) or 2; an overlay's
+    ``<base>``/``<remove>`` left unresolved is refused."""
+    raw = extension.get("version")
+    if raw not in (None, "1", "2"):
+        raise ModelError(f"{source}: <pinflex version={raw!r}>: the versions are \"1\" (planar "
+                         "links) and \"2\" (spatial links)")
+    for tag in ("base", "remove"):
+        if extension.find(tag) is not None:
+            raise ModelError(f"{source}: <pinflex> has a <{tag}>, an overlay's, not resolved: "
+                             "load the file with FlexibleArm.from_urdf (or resolve_overlay)")
+    return 2 if raw == "2" else 1
+
+
 def _read_flexible_link(root: etree._Element, flexible: etree._Element,
-                        source: str) -> FlexibleLinkDescription:
+                        source: str, version: int = 1) -> FlexibleLinkDescription:
     where = f"{source} <flexible_link>"
     name = _attribute(flexible, "link", where)
     where = f"{source} <flexible_link link={name!r}>"
@@ -590,14 +630,15 @@ def _read_flexible_link(root: etree._Element, flexible: etree._Element,
                          f"(links: {', '.join(sorted(k for k in links if k))})")
     length = _float_attribute(flexible, "length", where)
     _positive(f"{where} length", length)
-    n_modes = _int_attribute(flexible, "modes", where, default=2)
-    if n_modes < 1:
-        raise ModelError(f"{where}: modes must be an integer >= 1, got {n_modes}")
-    if n_modes > MAX_MODES:
-        raise ModelError(f"{where}: modes: {modes_beyond_precision(n_modes)}")
+    n_modes = _mode_count(flexible, "modes", where, default=2, minimum=1)
     damping_ratio = _float_attribute(flexible, "damping_ratio", where, default=0.0)
     if damping_ratio < 0.0:
         raise ModelError(f"{where}: damping_ratio must be >= 0, got {damping_ratio:g}")
+    if version == 2:
+        return _read_spatial_link(root, links, flexible, source,
+                                  FlexibleLinkDescription(name, length, 0.0, 0.0, n_modes,
+                                                          damping_ratio, version=2))
+    _refuse_version_2_data(flexible, where)
     flexural_rigidity, mass_per_length = _read_section(flexible, where)
     stiffening = flexible.get("geometric_stiffening", "false")
     if stiffening not in ("true", "false"):
@@ -605,23 +646,47 @@ def _read_flexible_link(root: etree._Element, flexible: etree._Element,
                          f"{stiffening!r}")
     _check_beam_inertial(links[name], name, length, mass_per_length, source)
 
-    payload_link, payload_mass = None, 0.0
-    payload = flexible.find("payload")
-    if payload is not None:
-        payload_link = _attribute(payload, "link", f"{where} <payload>")
-        payload_mass = _check_payload(root, links, name, payload_link, length, source)
-    tip_load = None
-    load = flexible.find("tip_load")
-    if load is not None:
-        tip_load = tuple(_float_attribute(load, key, f"{where} <tip_load>")
-                         for key in ("mass", "inertia"))
-        for key, value in zip(("mass", "inertia"), tip_load):
-            _non_negative(f"{where} <tip_load> {key}", value)
+    payload_link, payload_mass = _read_payload(root, links, flexible, name, length, source)
     return FlexibleLinkDescription(
         link=name, length=length, flexural_rigidity=flexural_rigidity,
         mass_per_length=mass_per_length, n_modes=n_modes, damping_ratio=damping_ratio,
-        payload_link=payload_link, payload_mass=payload_mass, tip_load=tip_load,
-        geometric_stiffening=stiffening == "true")
+        payload_link=payload_link, payload_mass=payload_mass,
+        tip_load=_read_tip_load(flexible, where), geometric_stiffening=stiffening == "true")
+
+
+def _mode_count(flexible: etree._Element, key: str, where: str, default: int,
+                minimum: int) -> int:
+    """An integer attribute counting modes: ``minimum`` to MAX_MODES."""
+    value = _int_attribute(flexible, key, where, default=default)
+    if value < minimum:
+        raise ModelError(f"{where}: {key} must be an integer >= {minimum}, got {value}")
+    if value > MAX_MODES:
+        raise ModelError(f"{where}: {key}: {modes_beyond_precision(value)}")
+    return value
+
+
+def _read_payload(root: etree._Element, links: dict, flexible: etree._Element, name: str,
+                  length: float, source: str,
+                  axis: tuple[float, float, float] | None = None) -> tuple[str | None, float]:
+    """(payload link or None, its mass kg) of ``<payload link=.../>``, checked."""
+    payload = flexible.find("payload")
+    if payload is None:
+        return None, 0.0
+    where = f"{source} <flexible_link link={name!r}> <payload>"
+    payload_link = _attribute(payload, "link", where)
+    return payload_link, _check_payload(root, links, name, payload_link, length, source, axis)
+
+
+def _read_tip_load(flexible: etree._Element, where: str) -> tuple[float, float] | None:
+    """(mass kg, inertia kg m^2) of ``<tip_load>``, or None."""
+    load = flexible.find("tip_load")
+    if load is None:
+        return None
+    tip_load = tuple(_float_attribute(load, key, f"{where} <tip_load>")
+                     for key in ("mass", "inertia"))
+    for key, value in zip(("mass", "inertia"), tip_load):
+        _non_negative(f"{where} <tip_load> {key}", value)
+    return tip_load
 
 
 def _read_section(flexible: etree._Element, where: str) -> tuple[float, float]:
@@ -662,8 +727,159 @@ def _check_beam_inertial(link: etree._Element, name: str, length: float, mass_pe
                          "along x")
 
 
+# --- version 2: spatial links -----------------------------------------------------------------
+
+#: the attributes and children only version 2 reads (a version-1 element giving one is refused)
+_VERSION_2_ATTRIBUTES = ("axis", "deflection", "modes_2", "torsion_modes")
+_DIRECTIONS = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+#: e1 by default: the next axis in the cycle x -> y -> z -> x, so that (axis, e1, e2) is the
+#: right-handed (x, y, z), (y, z, x) or (z, x, y) for a positive axis (the UR5's forearm: z, x)
+_DEFAULT_DEFLECTION = {"x": "y", "y": "z", "z": "x"}
+
+
+def _refuse_version_2_data(flexible: etree._Element, where: str) -> None:
+    given = [f"attribute '{key}'" for key in _VERSION_2_ATTRIBUTES
+             if flexible.get(key) is not None]
+    given += ["<rigid_remainder>"] * (flexible.find("rigid_remainder") is not None)
+    if given:
+        raise ModelError(f"{where}: {', '.join(given)} belong(s) to <pinflex version=\"2\">; "
+                         "this file's <pinflex> is version 1 (planar)")
+
+
+def _read_spatial_link(root: etree._Element, links: dict, flexible: etree._Element, source: str,
+                       common: FlexibleLinkDescription) -> FlexibleLinkDescription:
+    """A version-2 ``<flexible_link>``; ``common``: its link, length, modes and damping, read."""
+    name, length = common.link, common.length
+    where = f"{source} <flexible_link link={name!r}>"
+    axis, deflection = _beam_directions(flexible, where)
+    stiffening = flexible.get("geometric_stiffening", "false")
+    if stiffening not in ("true", "false"):
+        raise ModelError(f"{where}: geometric_stiffening must be 'true' or 'false', got "
+                         f"{stiffening!r}")
+    if stiffening == "true":
+        raise ModelError(f"{where}: geometric_stiffening=\"true\" is not available for spatial "
+                         "links (version 2) yet: only in <pinflex version=\"1\">")
+    n_modes_2 = _mode_count(flexible, "modes_2", where, default=common.n_modes, minimum=0)
+    torsion_modes = _mode_count(flexible, "torsion_modes", where, default=0, minimum=0)
+    section = _read_spatial_section(flexible, where)
+    if torsion_modes > 0 and None in (section.torsional_rigidity,
+                                      section.polar_inertia_per_length):
+        raise ModelError(f"{where}: torsion_modes={torsion_modes} needs the section's torsional "
+                         "rigidity and polar inertia per length (torsional_rigidity= and "
+                         "polar_inertia_per_length=, or a shape with shear_modulus=)")
+    _check_whole_inertial(links[name], name, length, section.mass_per_length, source)
+    payload_link, payload_mass = _read_payload(root, links, flexible, name, length, source, axis)
+    return FlexibleLinkDescription(
+        link=name, length=length, flexural_rigidity=section.flexural_rigidity,
+        mass_per_length=section.mass_per_length, n_modes=common.n_modes,
+        damping_ratio=common.damping_ratio, payload_link=payload_link,
+        payload_mass=payload_mass, tip_load=_read_tip_load(flexible, where), version=2,
+        axis=axis, deflection=deflection, flexural_rigidity_2=section.flexural_rigidity_2,
+        n_modes_2=n_modes_2, torsional_rigidity=section.torsional_rigidity,
+        polar_inertia_per_length=section.polar_inertia_per_length,
+        torsion_modes=torsion_modes, tip_fraction=_read_tip_fraction(flexible, where))
+
+
+def _beam_directions(flexible: etree._Element, where: str
+                     ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """(axis, e1) of ``axis="x|y|z|-x|-y|-z"`` (default "x") and ``deflection`` (the same set;
+    default :data:`_DEFAULT_DEFLECTION`), perpendicular unit vectors of the link frame."""
+    vectors = []
+    for key in ("axis", "deflection"):
+        default = "x" if key == "axis" else _DEFAULT_DEFLECTION[vectors[0][1]]
+        raw = flexible.get(key, default)
+        letter = raw.removeprefix("-")
+        if letter not in _DIRECTIONS:
+            raise ModelError(f"{where}: {key}={raw!r}; expected one of x, y, z, -x, -y, -z (a "
+                             "direction of the link frame)")
+        sign = -1.0 if raw.startswith("-") else 1.0
+        vectors.append((tuple(sign * v + 0.0 for v in _DIRECTIONS[letter]), letter))
+    (axis, axis_letter), (deflection, deflection_letter) = vectors
+    if axis_letter == deflection_letter:
+        raise ModelError(f"{where}: deflection={flexible.get('deflection')!r} is not "
+                         f"perpendicular to axis={flexible.get('axis', 'x')!r}")
+    return axis, deflection
+
+
+def _read_spatial_section(flexible: etree._Element, where: str) -> Section:
+    """The version-2 ``<section>``: rigidities given, or a tube's or a rectangle's material and
+    sizes (:mod:`pinflex.model.sections`); an attribute of another form is refused."""
+    section = flexible.find("section")
+    if section is None:
+        raise ModelError(f"{where} has no <section> element")
+    where = f"{where} <section>"
+    shape = section.get("shape")
+    if shape is None and section.get("flexural_rigidity") is not None:
+        form, required, optional = "given", ("flexural_rigidity", "mass_per_length"), (
+            "flexural_rigidity_2", "torsional_rigidity", "polar_inertia_per_length")
+    elif shape == "tube":
+        form, required, optional = shape, ("outer_diameter", "inner_diameter",
+                                           "youngs_modulus", "density"), ("shear_modulus",)
+    elif shape in ("rectangle", None):
+        form, required, optional = "rectangle", ("width", "thickness", "youngs_modulus",
+                                                 "density"), ("shear_modulus",)
+    else:
+        raise ModelError(f"{where}: shape={shape!r}; expected \"tube\" or \"rectangle\" (or "
+                         "no shape and flexural_rigidity=, mass_per_length=)")
+    unknown = sorted(set(section.keys()) - {"shape", *required, *optional})
+    if unknown:
+        raise ModelError(f"{where}: attribute(s) {', '.join(unknown)} do not belong to the "
+                         f"{form} form (it takes {', '.join(required + optional)})")
+    values = {key: _float_attribute(section, key, where) for key in required}
+    values |= {key: _float_attribute(section, key, where) for key in optional
+               if section.get(key) is not None}
+    for key, value in values.items():
+        if key != "inner_diameter":
+            _positive(f"{where} {key}", value)
+    return _section_values(form, values, where)
+
+
+def _section_values(form: str, values: dict[str, float], where: str) -> Section:
+    if form == "given":
+        return Section(values["flexural_rigidity"],
+                       values.get("flexural_rigidity_2", values["flexural_rigidity"]),
+                       values["mass_per_length"], values.get("torsional_rigidity"),
+                       values.get("polar_inertia_per_length"))
+    if form == "tube":
+        if not 0.0 <= values["inner_diameter"] < values["outer_diameter"]:
+            raise ModelError(f"{where}: inner_diameter={values['inner_diameter']:g} m must be in "
+                             f"[0, outer_diameter={values['outer_diameter']:g} m)")
+        return tube_section(values["outer_diameter"], values["inner_diameter"],
+                            values["youngs_modulus"], values["density"],
+                            values.get("shear_modulus"))
+    return rectangle_section(values["width"], values["thickness"], values["youngs_modulus"],
+                             values["density"], values.get("shear_modulus"))
+
+
+def _read_tip_fraction(flexible: etree._Element, where: str) -> float:
+    """``<rigid_remainder tip_fraction=/>``: the remainder's share carried at the tip, [0, 1]."""
+    remainder = flexible.find("rigid_remainder")
+    if remainder is None:
+        return 0.0
+    value = _float_attribute(remainder, "tip_fraction", f"{where} <rigid_remainder>",
+                             default=0.0)
+    if not 0.0 <= value <= 1.0:
+        raise ModelError(f"{where} <rigid_remainder>: tip_fraction={value:g} must be in [0, 1]")
+    return value
+
+
+def _check_whole_inertial(link: etree._Element, name: str, length: float,
+                          mass_per_length: float, source: str) -> None:
+    """Version 2: the link's ``<inertial>`` is the whole link, so its mass holds the beam's."""
+    mass = _inertial_mass(link.find("inertial"), f"{source}: link '{name}'")
+    beam = mass_per_length * length
+    if mass < beam * (1.0 - 1e-9):
+        raise ModelError(f"{source}: flexible link '{name}' has mass {mass:g} kg in its "
+                         f"<inertial>, less than its beam's rho*A*L = {beam:g} kg; in version 2 "
+                         "the link's inertial is the whole link, the beam and the rest")
+
+
 def _check_payload(root: etree._Element, links: dict, flexible: str, payload: str,
-                   length: float, source: str) -> float:
+                   length: float, source: str,
+                   axis: tuple[float, float, float] | None = None) -> float:
+    """The payload's mass (kg), checked: one fixed joint at the beam's tip, the centre of mass
+    at its origin. Version 1 (``axis`` None): at (L, 0, z), the centre of mass at (0, 0, z);
+    version 2: at L * axis exactly, the centre of mass at the origin."""
     if payload not in links:
         raise ModelError(f"{source}: payload link '{payload}' is not a link of the URDF")
     mount = [j for j in root.findall("joint")
@@ -673,15 +889,22 @@ def _check_payload(root: etree._Element, links: dict, flexible: str, payload: st
         raise ModelError(f"{source}: payload link '{payload}' must hang on one fixed joint "
                          f"from the flexible link '{flexible}'")
     xyz = _origin_xyz(mount[0])
-    if not (math.isclose(xyz[0], length, rel_tol=1e-9, abs_tol=1e-12) and abs(xyz[1]) < 1e-12):
+    if axis is None:
+        mounted = (math.isclose(xyz[0], length, rel_tol=1e-9, abs_tol=1e-12)
+                   and abs(xyz[1]) < 1e-12)
+        tip, checked = f"({length:g}, 0, z)", slice(0, 2)
+    else:
+        mounted = np.linalg.norm(xyz - length * np.asarray(axis)) <= 1e-9 * length
+        tip, checked = _format_xyz(length * np.asarray(axis)), slice(0, 3)
+    if not mounted:
         raise ModelError(f"{source}: payload '{payload}' is mounted at {_format_xyz(xyz)}, but the "
-                         f"beam's tip is at ({length:g}, 0, z) of '{flexible}'")
+                         f"beam's tip is at {tip} of '{flexible}'")
     where = f"{source}: payload link '{payload}'"
     inertial = links[payload].find("inertial")
     mass = _inertial_mass(inertial, where)
     if mass < 0.0:
         raise ModelError(f"{where} has negative mass {mass:g}")
-    if inertial is not None and np.linalg.norm(_origin_xyz(inertial)[:2]) > 1e-12:
+    if inertial is not None and np.linalg.norm(_origin_xyz(inertial)[checked]) > 1e-12:
         raise ModelError(f"{where} must have its centre of mass at its link origin (the "
                          "beam's tip): the mode shapes load the tip there")
     return mass
