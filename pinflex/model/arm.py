@@ -303,35 +303,44 @@ class FlexibleArm:
         qp[..., self._theta_v] = theta
         return qp
 
+    @property
+    def task_dimension(self) -> int:
+        """Z, the number of the tip's coordinates a task gives: 2 (x, y) for a planar arm, 3
+        (x, y, z) for a spatial one."""
+        return 2 if self.is_planar else 3
+
     def rigid_tip(self, theta: np.ndarray, data: ArmData | None = None) -> np.ndarray:
-        """sigma(theta): the undeformed arm's tip in the base XY plane, (2,) m."""
+        """sigma(theta): the undeformed arm's tip in the base frame, (Z,) m (x, y for a planar
+        arm: :attr:`task_dimension`)."""
         theta = self._vector(theta, self.n_joints, "theta")
         d = self._buffers(data).pin
         pin.forwardKinematics(self.model, d, self._rigid_configuration(theta))
-        return pin.updateFramePlacement(self.model, d, self.tip_frame).translation[:2].copy()
+        tip = pin.updateFramePlacement(self.model, d, self.tip_frame).translation
+        return tip[:self.task_dimension].copy()
 
     def elastic_tip(self, q: np.ndarray, data: ArmData | None = None) -> np.ndarray:
-        """The deformed arm's tip in the base XY plane, (2,) m: p_N + R_N (L_N, delta_N) for a
+        """The deformed arm's tip in the base frame, (Z,) m: p_N + R_N (L_N, delta_N) for a
         flexible last link, on a chain whose every flexible link is deformed."""
         q = self._vector(q, self.nq, "q")
         d = self._buffers(data).pin
         pin.forwardKinematics(self.model, d, self.coordinate_map @ q)
-        return pin.updateFramePlacement(self.model, d, self.tip_frame).translation[:2].copy()
+        tip = pin.updateFramePlacement(self.model, d, self.tip_frame).translation
+        return tip[:self.task_dimension].copy()
 
     def elastic_tip_batch(self, q: np.ndarray, data: ArmData | None = None
                           ) -> tuple[np.ndarray, np.ndarray]:
-        """The deformed tip p_e(q) at m configurations q (m, n): (m, 2) m, and its Jacobian
-        d p_e / d q = J_tip(S q) S (m, 2, n), J_tip the tip frame's (world-aligned) Jacobian."""
+        """The deformed tip p_e(q) at m configurations q (m, n): (m, Z) m, and its Jacobian
+        d p_e / d q = J_tip(S q) S (m, Z, n), J_tip the tip frame's (world-aligned) Jacobian."""
         q = self._matrix(q, self.nq, "q")
         d = self._buffers(data).pin
         qp = q @ self.coordinate_map.T
-        m, nv = len(q), self.model.nv
-        position, frame_jacobian = np.empty((m, 2)), np.empty((m, 2, nv))
+        m, nv, z = len(q), self.model.nv, self.task_dimension
+        position, frame_jacobian = np.empty((m, z)), np.empty((m, z, nv))
         for k in range(m):
             frame_jacobian[k] = pin.computeFrameJacobian(
                 self.model, d, qp[k], self.tip_frame,
-                pin.LOCAL_WORLD_ALIGNED).reshape(6, nv)[:2]
-            position[k] = d.oMf[self.tip_frame].translation[:2]   # updated by the Jacobian
+                pin.LOCAL_WORLD_ALIGNED).reshape(6, nv)[:z]
+            position[k] = d.oMf[self.tip_frame].translation[:z]   # updated by the Jacobian
         return position, frame_jacobian @ self.coordinate_map
 
     def rigid_tip_motion_batch(self, theta: np.ndarray, dtheta: np.ndarray, ddtheta: np.ndarray,
@@ -339,15 +348,17 @@ class FlexibleArm:
                                ) -> dict[str, np.ndarray]:
         """The rigid tip's position, velocity and (classical) acceleration at m joint states.
 
-        theta, dtheta, ddtheta (m, N). Returns, in the base XY plane, 'position' sigma (m, 2)
-        m, 'jacobian' zeta (m, 2, N), 'velocity' zeta dtheta (m, 2) m/s, 'acceleration'
-        zeta ddtheta + dzeta/dt dtheta (m, 2) m/s^2; with ``derivatives`` also
-        'velocity_dtheta', 'acceleration_dtheta' and 'acceleration_ddtheta' (each (m, 2, N);
-        d acceleration / d ddtheta = zeta).
+        theta, dtheta, ddtheta (m, N). Returns, in the base frame (Z = :attr:`task_dimension`
+        rows), 'position' sigma (m, Z) m, 'jacobian' zeta (m, Z, N), 'velocity' zeta dtheta
+        (m, Z) m/s, 'acceleration' zeta ddtheta + dzeta/dt dtheta (m, Z) m/s^2; with
+        ``derivatives`` also 'velocity_dtheta', 'acceleration_dtheta' and 'acceleration_ddtheta'
+        (each (m, Z, N): d velocity / d theta, d acceleration / d theta and d acceleration /
+        d dtheta; d acceleration / d ddtheta = zeta).
 
         Pinocchio gives the tip frame's spatial motion and its derivatives in the LOCAL frame;
-        the classical acceleration adds omega x v there, and the rotation R(alpha) to the base,
-        alpha the frame's angle about z, adds dR/dalpha x (d alpha / d theta) to each derivative.
+        the classical acceleration adds omega x v there, and the rotation R to the base adds
+        j_k x (.) to each derivative by theta_k (dR/dtheta_k = R [j_k]x, j_k the LOCAL angular
+        Jacobian's column).
         """
         theta, dtheta, ddtheta = self._batch(self.n_joints, theta=theta, dtheta=dtheta,
                                              ddtheta=ddtheta)
@@ -355,31 +366,32 @@ class FlexibleArm:
             self._buffers(data), self.tip_frame, self._rigid_configuration(theta),
             self._rigid_configuration(dtheta), self._rigid_configuration(ddtheta), derivatives,
             jacobian=True, placement=True)
-        joints = self._theta_v
-        origin, rotation, velocity, acceleration = (raw.origin, raw.rotation, raw.velocity,
-                                                    raw.acceleration)
+        joints, z, rotation = self._theta_v, self.task_dimension, raw.rotation
         jacobian = raw.jacobian[..., joints]
-        planar = rotation[:, :2, :2]                  # R(alpha) in the plane
-        v, omega = velocity[:, :2], velocity[:, 5:6]
-        classical = acceleration[:, :2] + omega * _perpendicular(v)       # a + omega x v
-        motion = {"position": origin[:, :2],
-                  "jacobian": planar @ jacobian[:, :2],
-                  "velocity": np.einsum("kij,kj->ki", planar, v),
-                  "acceleration": np.einsum("kij,kj->ki", planar, classical)}
+        v, omega = raw.velocity[:, :3], raw.velocity[:, 3:]
+        classical = raw.acceleration[:, :3] + np.cross(omega, v)           # a + omega x v
+
+        def world(local: np.ndarray) -> np.ndarray:
+            return (rotation @ local)[:, :z]
+
+        motion = {"position": raw.origin[:, :z], "jacobian": world(jacobian[:, :3]),
+                  "velocity": world(v[..., None])[..., 0],
+                  "acceleration": world(classical[..., None])[..., 0]}
         if not derivatives:
             return motion
         v_dq, a_dq, a_dv = (raw.v_dq[..., joints], raw.a_dq[..., joints], raw.a_dv[..., joints])
-        turn = jacobian[:, 5:6]                       # d alpha / d theta, (m, 1, N)
+        turn = jacobian[:, 3:]                         # j_k, (m, 3, N)
 
         def classical_partial(d_acceleration: np.ndarray, d_velocity: np.ndarray) -> np.ndarray:
-            d_omega, d_v = d_velocity[:, 5:6], d_velocity[:, :2]
-            return (d_acceleration[:, :2] + d_omega * _perpendicular(v)[..., None]
-                    + omega[..., None] * _perpendicular(d_v))
+            return (d_acceleration[:, :3] + np.cross(d_velocity[:, 3:], v[..., None], axis=1)
+                    + np.cross(omega[..., None], d_velocity[:, :3], axis=1))
 
-        motion["velocity_dtheta"] = planar @ (v_dq[:, :2] + _perpendicular(v)[..., None] * turn)
-        motion["acceleration_dtheta"] = planar @ (classical_partial(a_dq, v_dq)
-                                                  + _perpendicular(classical)[..., None] * turn)
-        motion["acceleration_ddtheta"] = planar @ classical_partial(a_dv, jacobian)
+        def turned(vector: np.ndarray) -> np.ndarray:
+            return np.cross(turn, vector[..., None], axis=1)              # j_k x vector
+
+        motion["velocity_dtheta"] = world(v_dq[:, :3] + turned(v))
+        motion["acceleration_dtheta"] = world(classical_partial(a_dq, v_dq) + turned(classical))
+        motion["acceleration_ddtheta"] = world(classical_partial(a_dv, jacobian))
         return motion
 
     def tip_deflection(self, q: np.ndarray) -> float:
@@ -889,11 +901,6 @@ def _turns_about_z_only(model: pin.Model) -> bool:
     pin.computeJointJacobians(model, data, pin.neutral(model))
     axes = data.J.reshape(6, model.nv)[3:5]              # world angular x, y of each column
     return bool(np.all(np.abs(axes) < 1e-12))
-
-
-def _perpendicular(vector: np.ndarray) -> np.ndarray:
-    """e_z x v for planar vectors v (..., 2, ...) with the components on axis 1: (-v_y, v_x)."""
-    return np.stack([-vector[:, 1], vector[:, 0]], axis=1)
 
 
 #: The position bounds a continuous joint is given as a revolute one (rad): none in effect.

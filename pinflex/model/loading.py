@@ -1,9 +1,11 @@
 """Loading an arm: a URDF with its ``<pinflex>`` element, checked, into a :class:`FlexibleArm`.
 
-The URDF's rigid chain is checked (a planar serial chain of revolute joints about parallel axes,
-its last link flexible), extended by each flexible link's tip joints (:mod:`pinflex.model.chain`)
-and built by Pinocchio; each beam's modes are those of the link clamped at its joint and loaded at
-its tip by what it carries in the stretched pose, unless ``<tip_load>`` says otherwise.
+The URDF's rigid chain is checked (a serial chain of revolute joints, planar about parallel axes
+for a version-1 ``<pinflex>``, its last link flexible or its tip given), extended by each
+flexible link's tip joints (:mod:`pinflex.model.chain`) and built by Pinocchio; each beam's modes
+are those of the link clamped at its joint and loaded at its tip by what it carries in the
+stretched pose (in each bending direction and in torsion for a spatial link), unless
+``<tip_load>`` says otherwise.
 """
 
 from __future__ import annotations
@@ -20,8 +22,8 @@ from lxml import etree
 
 from ..errors import InputError, ModelError
 from .arm import _UNBOUNDED, FlexibleArm, FlexibleLink
-from .beam import MAX_MODES, modes_beyond_precision
-from .chain import TIP_BODY, TipChain, deforming_chain, tip_load
+from .beam import MAX_MODES, EulerBernoulliBeam, modes_beyond_precision
+from .chain import TIP_BODY, TipChain, TipLoad, deforming_chain, tip_load
 from .checks import count, flag, non_negative
 from .description import (
     FlexibleLinkDescription,
@@ -29,6 +31,8 @@ from .description import (
     parse_urdf_file,
     read_pinflex,
 )
+from .spatial_beam import SpatialBeam
+from .torsion import TorsionShaft
 from .urdf_checks import check_rigid_part
 
 __all__ = ["load_arm"]
@@ -60,7 +64,7 @@ def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = Non
                               dtype=float), np.zeros(3))
     rigid = _build(root, path)
     rigid.gravity = g
-    links = _check_planar_chain(rigid, description, source)
+    links = _check_chain(rigid, description, source)
     model = _build(deforming_chain(root, [_tip_chain(d) for d in links], source), path)
     model.gravity = g
     joint_ids = [model.getJointId(name) for name in list(rigid.names)[1:]]
@@ -72,8 +76,10 @@ def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = Non
         chain = _tip_chain(item)
         first = model.getJointId(f"{item.link}__tip_{chain.joints[0]}")
         load = tip_load(model, first)
-        beam = item.beam(n_modes=link_modes, damping_ratio=damping, tip_mass=load.mass,
-                         tip_inertia=load.inertia, geometric_stiffening=stiff)
+        beam = (item.beam(n_modes=link_modes, damping_ratio=damping, tip_mass=load.mass,
+                          tip_inertia=load.inertia, geometric_stiffening=stiff)
+                if item.version == 1 else _spatial_beam(item, link_modes, damping, load, stiff,
+                                                        source))
         frame = model.getFrameId(item.link, pin.BODY)
         pin_joint = model.frames[frame].parentJoint
         clamp = model.frames[frame].placement * pin.SE3(chain.axes, np.zeros(3))
@@ -90,8 +96,41 @@ def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = Non
 
 def _tip_chain(item: FlexibleLinkDescription) -> TipChain:
     """What the chain needs of a flexible link (:class:`~pinflex.model.chain.TipChain`): a
-    planar link bends along its y axis, its tip at (L, 0, z)."""
-    return TipChain(item.link, item.length)
+    planar (version 1) link bends along its y axis, its tip at (L, 0, z); a spatial one has the
+    clamp axes (axis, e1, e2 = axis x e1) and a tip joint for each direction with modes."""
+    if item.version == 1:
+        return TipChain(item.link, item.length)
+    axis, e1 = np.asarray(item.axis, dtype=float), np.asarray(item.deflection, dtype=float)
+    joints = ["deflection", "slope"]
+    joints += ["deflection_2", "slope_2"] if item.n_modes_2 else []
+    joints += ["twist"] if item.torsion_modes else []
+    return TipChain(item.link, item.length, np.column_stack([axis, e1, np.cross(axis, e1)]),
+                    tuple(joints), spatial=True)
+
+
+def _spatial_beam(item: FlexibleLinkDescription, n_modes: int | None, damping: float | None,
+                  load: TipLoad, stiffening: bool | None, source: str) -> SpatialBeam:
+    """A version-2 link's beam: bending along e1 (its modes loaded by the tip's rotary inertia
+    about e2), along e2 (about e1) and torsion (about the axis), each family loaded by the tip's
+    mass and its inertia in the clamp axes (:func:`~pinflex.model.chain.tip_load`). ``n_modes``
+    overrides the modes of both bending directions (of those that have modes)."""
+    if stiffening:
+        raise ModelError(f"{source}: flexible link '{item.link}': geometric stiffening is not "
+                         "available for a spatial (version 2) link yet")
+    zeta = item.damping_ratio if damping is None else damping
+    inertia = load.inertia_matrix
+
+    def bending(rigidity: float, modes: int, tip_inertia: float) -> EulerBernoulliBeam:
+        return EulerBernoulliBeam(item.length, rigidity, item.mass_per_length, load.mass,
+                                  modes if n_modes is None else n_modes, zeta, tip_inertia)
+
+    along_2 = (bending(item.flexural_rigidity_2, item.n_modes_2, inertia[1, 1])
+               if item.n_modes_2 else None)
+    torsion = (TorsionShaft(item.length, item.torsional_rigidity, item.polar_inertia_per_length,
+                            inertia[0, 0], item.torsion_modes, zeta)
+               if item.torsion_modes else None)
+    return SpatialBeam(bending(item.flexural_rigidity, item.n_modes, inertia[2, 2]), along_2,
+                       torsion)
 
 
 def _modes(value: object) -> int:
@@ -183,11 +222,12 @@ def _continuous_as_revolute(root: etree._Element) -> None:
             limit.set("upper", f"{_UNBOUNDED:g}")
 
 
-def _check_planar_chain(model: pin.Model, description: PinflexDescription,
-                        source: str) -> list[FlexibleLinkDescription]:
-    """A serial chain of revolute joints about axes parallel to the base z, every flexible link
-    the child link of a joint, its last link flexible or its ``<tip>`` given; the flexible
-    links in chain order."""
+def _check_chain(model: pin.Model, description: PinflexDescription,
+                 source: str) -> list[FlexibleLinkDescription]:
+    """A serial chain of revolute joints, every flexible link carried by a movable joint (a
+    version-1 link: the child link of its joint, on a planar chain whose axes are parallel to
+    the base z), its last link flexible or its ``<tip>`` given; the flexible links in chain
+    order."""
     links = description.links
     names = list(model.names)
     if model.njoints < 2:
@@ -196,22 +236,33 @@ def _check_planar_chain(model: pin.Model, description: PinflexDescription,
     carried = {}
     for item in links:
         frame = model.frames[model.getFrameId(item.link, pin.BODY)]
-        if not frame.placement.isIdentity(1e-12):
+        if frame.parentJoint == 0:
+            raise ModelError(f"{source}: flexible link '{item.link}' is fixed to the base: no "
+                             "joint moves it")
+        if item.version == 1 and not frame.placement.isIdentity(1e-12):
             raise ModelError(f"{source}: flexible link '{item.link}' is not the child link of "
-                             "a movable joint")
+                             "a movable joint (a version-1 <flexible_link> must be; version 2 "
+                             "takes a link fixed on one)")
         if frame.parentJoint in carried:
             raise ModelError(f"{source}: flexible links '{carried[frame.parentJoint].link}' and "
                              f"'{item.link}' are carried by the same joint")
         carried[frame.parentJoint] = item
     _check_tip(model, description, model.njoints - 1 in carried, source)
+    if any(item.version == 1 for item in links):
+        _check_planar(model, names, carried, source)
+    return [carried[j] for j in sorted(carried)]
+
+
+def _check_planar(model: pin.Model, names: list[str], carried: dict, source: str) -> None:
+    """A version-1 link bends in its xy plane, so the chain must be planar about the base z
+    and that link's frame not tilted out of the plane."""
     _check_axes(model, names, source)
     data = model.createData()
     pin.forwardKinematics(model, data, np.zeros(model.nq))
     for joint, item in carried.items():
-        if abs(abs(data.oMi[joint].rotation[2, 2]) - 1.0) > 1e-9:
+        if item.version == 1 and abs(abs(data.oMi[joint].rotation[2, 2]) - 1.0) > 1e-9:
             raise ModelError(f"{source}: the frame of flexible link '{item.link}' is tilted "
                              "out of the plane")
-    return [carried[j] for j in sorted(carried)]
 
 
 def _check_tip(model: pin.Model, description: PinflexDescription, last_flexible: bool,
@@ -259,8 +310,9 @@ def _check_axes(model: pin.Model, names: list[str], source: str) -> None:
         axis = axes[:, j]
         if abs(axis[0]) > 1e-9 or abs(axis[1]) > 1e-9:
             raise ModelError(f"{source}: joint '{names[j + 1]}' turns about "
-                             f"{np.round(axis, 6).tolist()} in the base frame; pinflex needs every "
-                             "axis parallel to the base z axis (a planar arm)")
+                             f"{np.round(axis, 6).tolist()} in the base frame; a version-1 "
+                             "<flexible_link> needs every axis parallel to the base z axis (a "
+                             "planar arm): <pinflex version=\"2\"> takes spatial chains")
         if abs(abs(axis[2]) - 1.0) > 1e-9:
             raise ModelError(f"{source}: joint '{names[j + 1]}' has the axis "
                              f"{np.round(axis, 6).tolist()}; a revolute joint's <axis xyz> must "
