@@ -29,6 +29,8 @@ from .description import (
     parse_urdf_file,
     read_pinflex,
 )
+from .overlay import resolve_overlay
+from .remainder import split_remainder
 from .urdf_checks import check_rigid_part
 
 __all__ = ["load_arm"]
@@ -52,9 +54,10 @@ def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = Non
         gravity = _gravity(gravity)
     path = Path(path)
     source = str(path)
-    root = parse_urdf_file(path).getroot()
+    root, sources = resolve_overlay(parse_urdf_file(path).getroot(), path)
     description = read_pinflex(root, source=source)
     check_rigid_part(root, source)
+    root = split_remainder(root, description.links, source)
     _continuous_as_revolute(root)
     g = pin.Motion(np.asarray(gravity if gravity is not None else description.gravity,
                               dtype=float), np.zeros(3))
@@ -80,7 +83,7 @@ def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = Non
                                      deflection))
         offset += beam.n_modes
     tip_frame = _tip_frame(model, description, links)
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    digest = hashlib.sha256(b"".join(Path(f).read_bytes() for f in sources)).hexdigest()
     return cls(model, tuple(flexible), joint_ids, tip_frame, source=source,
                source_sha256=digest)
 

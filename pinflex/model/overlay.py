@@ -100,6 +100,9 @@ def _remove_subtree(robot: etree._Element, remove: etree._Element, source: Path,
                     base_source: str) -> None:
     """Delete link X of ``<remove link="X"/>``, the joint carrying it and everything below."""
     name = remove.get("link")
+    if name is None:
+        raise ModelError(f"{source} <pinflex> <remove> lacks the attribute 'link' (the link "
+                         "whose subtree goes)")
     where = f"{source} <pinflex> <remove link={name!r}>"
     links = {link.get("name"): link for link in robot.findall("link")}
     if name not in links:
@@ -136,7 +139,8 @@ def _append_additions(overlay: etree._Element, robot: etree._Element, source: Pa
                       base_source: str) -> None:
     """Copy the overlay's links, joints and materials onto ``robot``; refuse a second
     definition of a link or joint and any other element."""
-    defined = {kind: {e.get("name") for e in robot.findall(kind)} for kind in ("link", "joint")}
+    defined = {kind: {e.get("name"): base_source for e in robot.findall(kind)}
+               for kind in ("link", "joint")}
     for element in overlay:
         if not isinstance(element.tag, str) or element.tag == "pinflex":
             continue                                    # comments, processing instructions
@@ -147,7 +151,7 @@ def _append_additions(overlay: etree._Element, robot: etree._Element, source: Pa
         if element.tag in defined:
             if name in defined[element.tag]:
                 raise ModelError(f"{source}: <{element.tag} name={name!r}> is already defined by "
-                                 f"{base_source}; an overlay adds, it does not replace "
-                                 "(<remove> the base's first, for a link)")
-            defined[element.tag].add(name)
+                                 f"{defined[element.tag][name]}; an overlay adds, it does not "
+                                 "replace (<remove> the base's first, for a link)")
+            defined[element.tag][name] = "the overlay itself"
         robot.append(copy.deepcopy(element))
