@@ -257,3 +257,11 @@ def test_the_ur5_forearms_split_keeps_the_ur5s_rigid_dynamics(robots):
     line_mass = 0.382018 * 0.39225
     assert tip_share.mass == pytest.approx(0.5 * (2.275 - line_mass), rel=1e-14)
     assert_same_dynamics(rigid(root), rigid(tree))
+
+
+def test_the_panda_tools_inertial_is_its_line_so_no_remainder_link_is_made(robots):
+    path = MODELS / "panda_flexible_tool.urdf"
+    root, _ = resolve_overlay(parse_urdf_file(path).getroot(), path)
+    tree = split_remainder(root, read_pinflex(root, str(path)).links, str(path))
+    assert names(tree) == names(root)
+    assert_same_dynamics(rigid(root), rigid(tree))

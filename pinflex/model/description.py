@@ -27,8 +27,32 @@ Conventions the URDF must follow (checked on loading, see :mod:`pinflex.model.lo
 - what hangs from a flexible link (the next joint, the payload) sits at its root or its tip
   (L, 0, z); the payload link's centre of mass at its origin.
 
+Version 2, ``<pinflex version="2">``, describes spatial links (real robots' URDFs; an overlay's
+``<base>`` and ``<remove>`` are :mod:`pinflex.model.overlay`'s)::
+
+    <flexible_link link="forearm_link" length="0.39225" axis="z" deflection="x" modes="2"
+                   modes_2="2" torsion_modes="1" damping_ratio="0.01">
+      <section flexural_rigidity="4493.5" flexural_rigidity_2="4493.5" mass_per_length="0.382018"
+               torsional_rigidity="2323.3" polar_inertia_per_length="1.3829e-4"/>
+      <!-- or <section shape="tube" outer_diameter= inner_diameter= youngs_modulus=
+           shear_modulus= density=/>, or shape="rectangle" width= thickness= (along e1)
+           youngs_modulus= density= [shear_modulus=]: pinflex.model.sections -->
+      <rigid_remainder tip_fraction="0.5"/>   <!-- optional, default 0 -->
+    </flexible_link>
+
+- ``axis`` (default x) is the beam's direction in the link frame, ``deflection`` e1 the plane-1
+  deflection's, each one of x, y, z, -x, -y, -z; e1 defaults to the next axis in the cycle
+  x -> y -> z -> x (so (axis, e1, e2) is (x, y, z), (y, z, x) or (z, x, y)), e2 = axis x e1;
+- ``modes`` (>= 1) are plane 1's, ``modes_2`` (default ``modes``) plane 2's, ``torsion_modes``
+  (default 0) need GJ and rho I_p; ``flexural_rigidity_2`` defaults to ``flexural_rigidity``;
+  shear_modulus absent: no GJ; geometric stiffening is not available in version 2;
+- the link's ``<inertial>`` is the WHOLE link (its mass at least the beam's rho A L): the loader
+  splits it into the beam's line and a rigid remainder (:mod:`pinflex.model.remainder`);
+- a ``<payload>`` is mounted at L along ``axis``, its centre of mass at its origin.
+
 The bundled arms are written by :func:`write_urdf` from TOML parameter tables (``models/*.toml``);
-see :class:`ArmParameters` for the table's keys.
+see :class:`ArmParameters` for the table's keys; the overlays on real robots
+(``models/ur5_flexible_forearm.urdf``, ``models/panda_flexible_tool.urdf``) are hand-written.
 """
 
 from __future__ import annotations
