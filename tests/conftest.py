@@ -13,6 +13,25 @@ import pinflex
 
 BUNDLED = ("paper_arm", "two_link_vertical", "four_link", "deluca_two_link",
            "three_link_two_flexible")
+#: The bundled overlays on example-robot-data's robots (the extra pinflex[robots])
+ROBOTS = ("ur5_flexible_forearm", "panda_flexible_tool")
+
+
+def robots_installed() -> bool:
+    from importlib.metadata import PackageNotFoundError, distribution
+
+    try:
+        distribution("example-robot-data")
+    except PackageNotFoundError:
+        return False
+    return True
+
+
+def robot_arm(name: str) -> pinflex.FlexibleArm:
+    """A bundled robot overlay's arm, the test skipped where example-robot-data is missing."""
+    if not robots_installed():
+        pytest.skip("example-robot-data is not installed (pip install 'pinflex[robots]')")
+    return pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(name))
 
 
 @pytest.fixture(scope="session")
@@ -31,12 +50,14 @@ def one_link_arm(tmp_path_factory: pytest.TempPathFactory) -> pinflex.FlexibleAr
         pinflex.write_urdf(params, tmp_path_factory.mktemp("one_link") / "one_link.urdf"))
 
 
-@pytest.fixture(scope="session", params=(*BUNDLED, "one_link", "middle_flexible"))
+@pytest.fixture(scope="session", params=(*BUNDLED, *ROBOTS, "one_link", "middle_flexible"))
 def any_arm(request: pytest.FixtureRequest) -> pinflex.FlexibleArm:
-    """Each bundled arm, a one-joint arm (Pinocchio returns its one-column matrices as vectors)
-    and an arm whose only flexible link is in the middle of the chain."""
+    """Each bundled arm, the spatial robots, a one-joint arm (Pinocchio returns its one-column
+    matrices as vectors) and an arm whose only flexible link is in the middle of the chain."""
     if request.param in ("one_link", "middle_flexible"):
         return request.getfixturevalue(f"{request.param}_arm")
+    if request.param in ROBOTS:
+        return robot_arm(request.param)
     return pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(request.param))
 
 
@@ -47,11 +68,16 @@ def paper_solutions() -> dict[int, pinflex.Solution]:
 
 
 def urdf_rigid_model(arm: pinflex.FlexibleArm) -> tuple:
-    """Pinocchio's own model of the arm's URDF file (no pinflex in between), and a function
-    giving its configuration for joint angles theta (a continuous joint is (cos, sin) there)."""
+    """Pinocchio's own model of the arm's URDF file (no pinflex in between; an overlay's the
+    robot it stands for), and a function giving its configuration for joint angles theta (a
+    continuous joint is (cos, sin) there)."""
     import pinocchio as pin
+    from lxml import etree
 
-    model = pin.buildModelFromUrdf(arm.source)
+    from pinflex.model.overlay import resolve_overlay
+
+    root, _ = resolve_overlay(etree.parse(arm.source).getroot(), arm.source)
+    model = pin.buildModelFromXML(etree.tostring(root, encoding="unicode"))
     model.gravity = pin.Motion(arm.gravity, np.zeros(3))
 
     def configuration(theta: np.ndarray) -> np.ndarray:

@@ -22,8 +22,9 @@ def test_joint_block_at_rest_shape_is_pinocchios_crba(any_arm, rng):
         q, _ = random_state(any_arm, rng)
         q[any_arm.n_joints:] = 0.0
         joint_block = any_arm.mass_matrix(q)[: any_arm.n_joints, : any_arm.n_joints]
-        np.testing.assert_allclose(joint_block, _crba(any_arm, q[: any_arm.n_joints]),
-                                   rtol=0, atol=1e-15)
+        expected = _crba(any_arm, q[: any_arm.n_joints])
+        np.testing.assert_allclose(joint_block, expected, rtol=0,
+                                   atol=1e-15 * max(1.0, np.abs(expected).max()))
 
 
 def test_paper_arm_crba_includes_hubs_and_payload(paper_arm):
@@ -102,8 +103,12 @@ def test_inverse_and_forward_dynamics_are_inverse(any_arm, rng):
         forces, any_arm.mass_matrix(q) @ ddq + any_arm.nonlinear_effects(q, dq), atol=1e-10)
     tau = rng.normal(size=any_arm.n_joints)
     ddq = any_arm.forward_dynamics(q, dq, tau)
+    # the residual of the solve is rounding relative to the forces in play (a stiff mode's
+    # K phi reaches 1e4 N on the robots)
+    scale = max(1.0, np.abs(any_arm.nonlinear_effects(q, dq)).max())
     np.testing.assert_allclose(any_arm.inverse_dynamics(q, dq, ddq),
-                               np.concatenate([tau, np.zeros(any_arm.n_modes)]), atol=1e-9)
+                               np.concatenate([tau, np.zeros(any_arm.n_modes)]),
+                               atol=1e-12 * scale)
 
 
 def test_acceleration_control_is_the_papers_r1_r2(any_arm, rng):
@@ -216,10 +221,16 @@ def test_tip_kinematics(any_arm, rng):
     last = any_arm.flexible_links[-1].modes
     q[any_arm.n_joints:][last] = rng.normal(0.0, 0.01, last.stop - last.start)
     offset = any_arm.elastic_tip(q) - any_arm.rigid_tip(theta)
-    # the last link's deflection is along its y axis, at right angles to it
-    angle = theta.sum()
-    np.testing.assert_allclose(offset, any_arm.tip_deflection(q) * np.array(
-        [-np.sin(angle), np.cos(angle)]), atol=1e-15)
+    # the last link's deflections are along its clamp frame's y (and z) axes, at right angles
+    # to the beam: R_c (0, delta_1, delta_2)
+    link = any_arm.flexible_links[-1]
+    data = any_arm.model.createData()
+    pin.forwardKinematics(any_arm.model, data, any_arm.coordinate_map @ np.concatenate(
+        [theta, np.zeros(any_arm.n_modes)]))
+    clamp = data.oMi[link.pin_joint].rotation @ link.clamp_rotation
+    rows = link.beam.deflection_rows @ q[nj:][last]
+    lateral = clamp[:, 1:1 + len(rows)] @ rows
+    np.testing.assert_allclose(offset, lateral[:any_arm.task_dimension], atol=1e-15)
 
 
 def test_elastic_tip_batch_and_its_jacobian(any_arm, rng):

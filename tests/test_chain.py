@@ -93,7 +93,7 @@ def test_a_load_between_a_links_root_and_tip_is_refused(tmp_path: Path):
     mount.find("origin").set("xyz", "0.2 0 0")
     path = tmp_path / "arm.urdf"
     etree.ElementTree(root).write(str(path))
-    with pytest.raises(ModelError, match="'hub2_mount'.*'link1'"):
+    with pytest.raises(ModelError, match=r"'hub2_mount'.*'link1'"):
         pinflex.FlexibleArm.from_urdf(path)
 
 

@@ -404,12 +404,12 @@ class FlexibleArm:
         return self.deflection_matrix @ q[self.n_joints:]
 
     def tip_jacobian(self, theta: np.ndarray, data: ArmData | None = None) -> np.ndarray:
-        """zeta = d sigma / d theta, (2, N)."""
+        """zeta = d sigma / d theta, (Z, N)."""
         theta = self._vector(theta, self.n_joints, "theta")
         d = self._buffers(data).pin
         jacobian = pin.computeFrameJacobian(self.model, d, self._rigid_configuration(theta),
                                             self.tip_frame, pin.LOCAL_WORLD_ALIGNED)
-        return jacobian.reshape(6, self.model.nv)[:2, self._theta_v].copy()
+        return jacobian.reshape(6, self.model.nv)[:self.task_dimension, self._theta_v].copy()
 
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q: np.ndarray, data: ArmData | None = None) -> np.ndarray:
