@@ -175,8 +175,14 @@ class FlexibleArm:
 
     def __init__(self, model: pin.Model, flexible_links: tuple[FlexibleLink, ...],
                  joint_ids: list[int], tip_frame: int, source: str = "<model>",
-                 source_sha256: str | None = None) -> None:
+                 source_sha256: str | None = None, urdf: str | None = None,
+                 package_dirs: tuple[str, ...] = ()) -> None:
         self.model = model
+        #: the extended chain's URDF text (the tip joints added; an overlay resolved) and the
+        #: folders its package:// meshes resolve in: Pinocchio's geometry of the arm is
+        #: ``pin.buildGeomFromUrdfString(arm.model, arm.urdf, pin.VISUAL, arm.package_dirs)``
+        self.urdf = urdf
+        self.package_dirs = tuple(package_dirs)
         self.flexible_links = tuple(flexible_links)
         self.source = source
         #: the SHA-256 of the URDF's bytes as loaded: a file description of the arm names the

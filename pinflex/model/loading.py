@@ -33,6 +33,7 @@ from .description import (
 )
 from .overlay import resolve_overlay
 from .remainder import split_remainder
+from .robot_data import package_share
 from .spatial_beam import SpatialBeam
 from .torsion import TorsionShaft
 from .urdf_checks import check_rigid_part
@@ -68,7 +69,8 @@ def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = Non
     rigid = _build(root, path)
     rigid.gravity = g
     links = _check_chain(rigid, description, source)
-    model = _build(deforming_chain(root, [_tip_chain(d) for d in links], source), path)
+    extended = deforming_chain(root, [_tip_chain(d) for d in links], source)
+    model = _build(extended, path)
     model.gravity = g
     joint_ids = [model.getJointId(name) for name in list(rigid.names)[1:]]
     flexible, offset = [], 0
@@ -93,8 +95,12 @@ def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = Non
         offset += beam.n_modes
     tip_frame = _tip_frame(model, description, links)
     digest = hashlib.sha256(b"".join(Path(f).read_bytes() for f in sources)).hexdigest()
+    # the meshes of a URDF's package:// paths: an overlay's in example-robot-data's share
+    package_dirs = ((str(package_share()),) if len(sources) > 1
+                    else (str(path.resolve().parent.parent),))
     return cls(model, tuple(flexible), joint_ids, tip_frame, source=source,
-               source_sha256=digest)
+               source_sha256=digest, urdf=etree.tostring(extended, encoding="unicode"),
+               package_dirs=package_dirs)
 
 
 def _tip_chain(item: FlexibleLinkDescription) -> TipChain:
