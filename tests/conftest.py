@@ -27,11 +27,12 @@ def robots_installed() -> bool:
     return True
 
 
-def robot_arm(name: str) -> pinflex.FlexibleArm:
-    """A bundled robot overlay's arm, the test skipped where example-robot-data is missing."""
+def robot_arm(name: str, **options: object) -> pinflex.FlexibleArm:
+    """A bundled robot overlay's arm (``options`` those of from_urdf), the test skipped where
+    example-robot-data is missing."""
     if not robots_installed():
         pytest.skip("example-robot-data is not installed (pip install 'pinflex[robots]')")
-    return pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(name))
+    return pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(name), **options)
 
 
 @pytest.fixture(scope="session")

@@ -211,23 +211,6 @@ def test_a_point_remainder_at_the_root_moved_to_the_tip_is_no_body():
         assert "beam" in str(error.value)
 
 
-def test_a_remainder_violating_the_triangle_inequality_is_a_model_error():
-    """R about its centre of mass diag(1, 1, 5) g m^2 (PSD but no body), at the origin."""
-    mass = RHO_A * LENGTH
-    line_lateral, total = mass * LENGTH**2 / 3, mass + 1.0
-    com_y = mass * LENGTH / 2 / total
-    about_com = np.diag([1e-3 + line_lateral, 1e-3, 5e-3 + line_lateral]) - total * (
-        np.diag([com_y**2, 0.0, com_y**2]))
-    inertial = f"""<inertial><origin xyz="0 {com_y!r} 0"/><mass value="{total!r}"/>
-        <inertia ixx="{float(about_com[0, 0])!r}" ixy="0" ixz="0" iyy="{float(about_com[1, 1])!r}" iyz="0"
-                 izz="{float(about_com[2, 2])!r}"/></inertial>"""
-    with pytest.raises(ModelError):
-        split(arm(0.0, inertial=inertial, polar=False))
-    fine = inertial.replace(repr(float(about_com[2, 2])), repr(float(about_com[2, 2]) - 3.5e-3))
-    assert inertial_of(split(arm(0.0, inertial=fine, polar=False)),
-                       "beam" + ROOT_SUFFIX).mass == pytest.approx(1.0, rel=1e-12)
-
-
 def test_a_name_pinflex_would_make_that_the_urdf_has_is_a_model_error():
     root = arm()
     etree.SubElement(root, "link", name="beam" + ROOT_SUFFIX)

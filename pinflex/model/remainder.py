@@ -15,10 +15,12 @@ origin O (kg, kg m, kg m^2), with a the beam's unit axis and L its length:
 A share f = ``tip_fraction`` of R's mass goes as a point mass f m_R on the fixed child link
 ``<link>__rigid_tip`` at L a; the rest goes on ``<link>__rigid_root`` at the origin, with
 mass (1 - f) m_R, first moment h_R - f m_R L a and inertia about O I_R - f m_R L^2 (1 - a a^T), so
-that root + tip = R exactly. A part whose mass is 0 (within 1e-9 m) is left out; it must then carry
-no first moment or inertia either (within 1e-9 m L and 1e-9 m L^2). The root share must be a body:
-mass >= 0, its inertia about its own centre of mass positive semi-definite and its principal
-moments a triangle, within 1e-12 of trace(I_O).
+that root + tip = R exactly. A part whose mass, first moment and inertia are 0 (within 1e-9 m,
+1e-9 m L and 1e-9 m L^2) is left out; a massless part must carry no first moment, and one with an
+inertia is kept as a pure rotary inertia (a section's own rotary inertia, which the line leaves
+out). The root share must be a body:
+mass >= 0 and its inertia about its own centre of mass positive semi-definite, within 1e-12 of
+trace(I_O) (not a triangle of principal moments: a difference of bodies need not be one).
 """
 
 from __future__ import annotations
@@ -83,6 +85,8 @@ def split_remainder(root: etree._Element, links: tuple[FlexibleLinkDescription, 
         tip_mass = item.tip_fraction * remainder.mass
         tip = Body(tip_mass, tip_mass * tip_point, tip_mass * _shift(tip_point))
         root_share = remainder - tip
+        if abs(root_share.mass) <= _ZERO * whole.mass:      # rounding: ρAL is the whole mass
+            root_share = root_share._replace(mass=0.0)
         _replace_inertial(element, line)
         for suffix, body, at in ((ROOT_SUFFIX, root_share, np.zeros(3)),
                                  (TIP_SUFFIX, tip, tip_point)):
@@ -130,36 +134,40 @@ def _shift(point: np.ndarray) -> np.ndarray:
 
 
 def _is_nothing(body: Body, scale: tuple[float, float, float], where: str) -> bool:
-    """True when ``body``'s mass is 0 (to 1e-9 of the link's); then its first moment and inertia
-    must vanish too, else a ModelError (a massless body cannot carry them)."""
+    """True when ``body`` is nothing: its mass, first moment and inertia 0 (to 1e-9 of the
+    link's). A massless share must have no first moment (a ModelError: no body is so); one with
+    an inertia is a pure rotary inertia, such as a section's own, which the Euler-Bernoulli line
+    leaves out and the rigid link keeps."""
     if abs(body.mass) > _ZERO * scale[0]:
         return False
     moment, inertia = np.abs(body.first_moment).max(), np.abs(body.inertia).max()
-    if moment > _ZERO * scale[1] or inertia > _ZERO * scale[2]:
-        raise ModelError(f"{where} has no mass but a first moment of {moment:.6g} kg m and an "
-                         f"inertia of {inertia:.6g} kg m^2 about the link origin: no body is so "
-                         "(the link's <inertial> disagrees with the beam's line mass, or "
-                         "tip_fraction puts too much at the tip)")
-    return True
+    if moment > _ZERO * scale[1]:
+        raise ModelError(f"{where} has no mass but a first moment of {moment:.6g} kg m about the "
+                         "link origin: no body is so (the link's <inertial> disagrees with the "
+                         "beam's line mass, or tip_fraction puts too much at the tip)")
+    return inertia <= _ZERO * scale[2]
 
 
 def _check_body(body: Body, trace: float, where: str) -> None:
-    """Mass >= 0; inertia about its own centre of mass PSD, principal moments a triangle."""
+    """Mass >= 0 and the inertia about its own centre of mass positive semi-definite. (Not the
+    triangle inequality: the remainder is a difference of bodies, such as a plate less its
+    centre line, whose moments (0, m t^2/12, m w^2/12) need not be one body's.)"""
     tolerance = _PHYSICAL * trace
     if body.mass < 0.0:
         raise ModelError(f"{where}: the rigid remainder's root share has mass {body.mass:.6g} kg "
                          "< 0")
-    com = body.first_moment / body.mass
+    com = _centre(body)
     moments = np.linalg.eigvalsh(body.inertia - body.mass * _shift(com))
     shown = ", ".join(f"{m:.6g}" for m in moments)
     if moments[0] < -tolerance:
         raise ModelError(f"{where}: the rigid remainder's root share (mass {body.mass:.6g} kg at "
                          f"{np.round(com, 6).tolist()}) has an inertia about its centre of mass "
                          f"that is not positive semi-definite (principal moments {shown} kg m^2)")
-    if moments[2] > moments[0] + moments[1] + tolerance:
-        raise ModelError(f"{where}: the rigid remainder's root share has principal moments "
-                         f"{shown} kg m^2 about its centre of mass, which violate the triangle "
-                         "inequality I_3 <= I_1 + I_2: no body has this inertia")
+
+
+def _centre(body: Body) -> np.ndarray:
+    """The centre of mass (3,) m; the origin for a pure rotary inertia (no mass)."""
+    return body.first_moment / body.mass if body.mass > 0.0 else np.zeros(3)
 
 
 def _replace_inertial(link: etree._Element, body: Body) -> None:
@@ -200,7 +208,7 @@ def _add_fixed_child(tree: etree._Element, parent: str, suffix: str, body: Body,
     if suffix == TIP_SUFFIX:
         inertial = _inertial_element(body.mass, np.zeros(3), np.zeros((3, 3)))
     else:
-        com = body.first_moment / body.mass
+        com = _centre(body)
         inertial = _inertial_element(body.mass, com - at, body.inertia - body.mass * _shift(com))
     etree.SubElement(tree, "link", name=link_name).append(inertial)
     joint = etree.SubElement(tree, "joint", name=joint_name, type="fixed")
