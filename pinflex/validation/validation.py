@@ -166,9 +166,9 @@ def validate(solution, modes: Iterable[int] = (), elements: Sequence[int] = ELEM
         raise InputError(f"validate needs a pinflex Solution, got {type(solution).__name__}")
     arm = solution.problem.arm
     links = arm.flexible_links
-    if len(links) != 1 or links[0].joint != arm.n_joints - 1:
-        raise InputError(f"validate replays arms whose only flexible link is the last one; "
-                         f"{arm!r} is not one (its Exudyn model is not built yet)")
+    if len(links) != 1 or links[0].joint != arm.n_joints - 1 or not arm.is_planar:
+        raise InputError(f"validate replays planar arms whose only flexible link is the last "
+                         f"one; {arm!r} is not one (its Exudyn model is not built yet)")
     modes = [count(m, "modes") for m in ([modes] if isinstance(modes, int) else modes)]
     stiffened = [count(m, "stiffened") for m in ([stiffened] if isinstance(stiffened, int)
                                                   else stiffened)]
