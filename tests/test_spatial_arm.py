@@ -180,3 +180,37 @@ def test_free_motion_under_gravity_conserves_energy(name):
     energy = motion.total_energy
     assert np.max(np.abs(energy - energy[0])) / motion.kinetic.max() < 1e-8
     assert np.ptp(motion.potential) > 0.1 * motion.kinetic.max()
+
+
+@pytest.mark.parametrize("modes, expected", [
+    (1, (1, 1, 1)),
+    ({"modes": 3, "torsion_modes": 0}, (3, 2, 0)),
+    ({"modes_2": 0}, (2, 0, 1)),
+])
+def test_the_mode_counts_of_each_family_are_overridden(modes, expected):
+    """An int sets every bending direction with modes; a mapping the families it names; the
+    beam's modes_argument rebuilds the same arm (how a saved solution reloads it)."""
+    arm = robot_arm("ur5_flexible_forearm", n_modes=modes)
+    beam = arm.flexible_links[0].beam
+    torsion = 0 if beam.torsion is None else beam.torsion.n_modes
+    assert (beam.n_y, beam.n_z, torsion) == expected
+    assert arm.n_modes == sum(expected) and arm.model.nv == 6 + 2 + 2 * (expected[1] > 0) + (
+        expected[2] > 0)
+    again = pinflex.FlexibleArm.from_urdf(arm.source, n_modes=beam.modes_argument)
+    np.testing.assert_array_equal(again.natural_frequencies(), arm.natural_frequencies())
+
+
+@pytest.mark.parametrize("modes, error", [
+    ({"twist": 1}, pinflex.InputError),
+    ({"modes": 0}, pinflex.InputError),
+    (True, pinflex.InputError),
+])
+def test_bad_mode_counts_are_refused(modes, error):
+    with pytest.raises(error, match="n_modes"):
+        robot_arm("ur5_flexible_forearm", n_modes=modes)
+
+
+def test_a_planar_link_takes_its_modes_only():
+    with pytest.raises(pinflex.InputError, match="modes_2"):
+        pinflex.FlexibleArm.from_urdf(pinflex.bundled_model("paper_arm"),
+                                      n_modes={"modes_2": 1})

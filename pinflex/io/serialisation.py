@@ -75,7 +75,7 @@ def _arm_to_dict(arm: FlexibleArm) -> dict:
 def _per_link_settings(arm: FlexibleArm) -> dict:
     """n_modes, damping_ratio and geometric_stiffening as single values for one flexible link,
     as lists (chain order) for several, as :meth:`FlexibleArm.from_urdf` takes them."""
-    settings = {"n_modes": [link.beam.n_modes for link in arm.flexible_links],
+    settings = {"n_modes": [link.beam.modes_argument for link in arm.flexible_links],
                 "damping_ratio": [link.beam.damping_ratio for link in arm.flexible_links],
                 "geometric_stiffening": [link.beam.geometric_stiffening
                                          for link in arm.flexible_links]}

@@ -248,7 +248,7 @@ class FlexibleArm:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_urdf(cls, path: str | Path, n_modes: int | None = None,
+    def from_urdf(cls, path: str | Path, n_modes: int | dict | None = None,
                   damping_ratio: float | None = None,
                   gravity: tuple[float, float, float] | None = None,
                   geometric_stiffening: bool | None = None) -> FlexibleArm:
@@ -256,8 +256,11 @@ class FlexibleArm:
 
         ``n_modes``, ``damping_ratio``, ``gravity`` and ``geometric_stiffening`` override the
         file's values (all but gravity a value for every flexible link, or one per flexible
-        link in chain order). Anything that is not a planar chain of revolute joints whose
-        last link is flexible is a ModelError.
+        link in chain order). ``n_modes`` is a count (for a spatial link, of each bending
+        direction that has modes) or a mapping of the ``<flexible_link>`` attributes "modes",
+        "modes_2", "torsion_modes" to counts (``link.beam.modes_argument`` rebuilds a beam).
+        Anything that is not a serial chain of revolute joints (planar about z for a version-1
+        ``<pinflex>``), its last link flexible or its tip given, is a ModelError.
         """
         from .loading import load_arm  # the loader builds arms: it imports this module
 

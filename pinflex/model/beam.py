@@ -495,6 +495,11 @@ class EulerBernoulliBeam(_MovingFrameTerms):
             h.setflags(write=False)
         return h0, h1
 
+    @property
+    def modes_argument(self) -> int:
+        """The ``n_modes`` that :meth:`FlexibleArm.from_urdf` takes to build this beam again."""
+        return int(self.n_modes)
+
     def tip_coordinates(self) -> dict[str, np.ndarray]:
         """The rows of S (:mod:`pinflex.model.chain`) by tip joint kind: the deflection
         sum_j psi_j(L) phi_j = sum_j phi_j and the slope sum_j psi_j'(L) phi_j, (M,) each."""

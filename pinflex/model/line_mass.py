@@ -87,7 +87,7 @@ class LineMass:
 
     def _bilinear(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """sum_kl G^2_kl a_k b_l (m, 6, 6)."""
-        outer = (a[:, :, None] * b[:, None, :]).reshape(len(a), -1)
+        outer = (a[:, :, None] * b[:, None, :]).reshape(len(a), a.shape[1] * b.shape[1])
         return (outer @ self._g2.T).reshape(-1, 6, 6)
 
     def inertia_rate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
@@ -164,7 +164,7 @@ class LineMass:
 
     def _g2_columns(self, a: np.ndarray, x: np.ndarray) -> np.ndarray:
         """sum_lj G^2[:, j, k, l] a_l x_j (m, 6, n)."""
-        weights = (x[:, :, None] * a[:, None, :]).reshape(len(a), -1)      # (j, l)
+        weights = (x[:, :, None] * a[:, None, :]).reshape(len(a), 6 * self.n_modes)  # (j, l)
         return (weights @ self._columns[1]).reshape(-1, 6, self.n_modes)
 
     def _gradient_apply(self, q: np.ndarray, x: np.ndarray) -> np.ndarray:

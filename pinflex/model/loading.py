@@ -13,7 +13,9 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+from collections.abc import Mapping
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -69,22 +71,21 @@ def load_arm(cls: type[FlexibleArm], path: str | Path, n_modes: int | None = Non
     rigid = _build(root, path)
     rigid.gravity = g
     links = _check_chain(rigid, description, source)
+    links = [_overridden(item, *settings, source) for item, settings in zip(links, zip(
+        _overrides(n_modes, len(links), "n_modes"),
+        _overrides(damping_ratio, len(links), "damping_ratio"),
+        _overrides(geometric_stiffening, len(links), "geometric_stiffening")))]
     extended = deforming_chain(root, [_tip_chain(d) for d in links], source)
     model = _build(extended, path)
     model.gravity = g
     joint_ids = [model.getJointId(name) for name in list(rigid.names)[1:]]
     flexible, offset = [], 0
-    modes = _overrides(n_modes, len(links), "n_modes")
-    dampings = _overrides(damping_ratio, len(links), "damping_ratio")
-    stiffening = _overrides(geometric_stiffening, len(links), "geometric_stiffening")
-    for item, link_modes, damping, stiff in zip(links, modes, dampings, stiffening):
+    for item in links:
         chain = _tip_chain(item)
         first = model.getJointId(f"{item.link}__tip_{chain.joints[0]}")
         load = tip_load(model, first)
-        beam = (item.beam(n_modes=link_modes, damping_ratio=damping, tip_mass=load.mass,
-                          tip_inertia=load.inertia, geometric_stiffening=stiff)
-                if item.version == 1 else _spatial_beam(item, link_modes, damping, load, stiff,
-                                                        source))
+        beam = (item.beam(tip_mass=load.mass, tip_inertia=load.inertia) if item.version == 1
+                else _spatial_beam(item, load))
         frame = model.getFrameId(item.link, pin.BODY)
         pin_joint = model.frames[frame].parentJoint
         clamp = model.frames[frame].placement * pin.SE3(chain.axes, np.zeros(3))
@@ -117,21 +118,15 @@ def _tip_chain(item: FlexibleLinkDescription) -> TipChain:
                     tuple(joints), spatial=True)
 
 
-def _spatial_beam(item: FlexibleLinkDescription, n_modes: int | None, damping: float | None,
-                  load: TipLoad, stiffening: bool | None, source: str) -> SpatialBeam:
+def _spatial_beam(item: FlexibleLinkDescription, load: TipLoad) -> SpatialBeam:
     """A version-2 link's beam: bending along e1 (its modes loaded by the tip's rotary inertia
     about e2), along e2 (about e1) and torsion (about the axis), each family loaded by the tip's
-    mass and its inertia in the clamp axes (:func:`~pinflex.model.chain.tip_load`). ``n_modes``
-    overrides the modes of both bending directions (of those that have modes)."""
-    if stiffening:
-        raise ModelError(f"{source}: flexible link '{item.link}': geometric stiffening is not "
-                         "available for a spatial (version 2) link yet")
-    zeta = item.damping_ratio if damping is None else damping
-    inertia = load.inertia_matrix
+    mass and its inertia in the clamp axes (:func:`~pinflex.model.chain.tip_load`)."""
+    inertia, zeta = load.inertia_matrix, item.damping_ratio
 
     def bending(rigidity: float, modes: int, tip_inertia: float) -> EulerBernoulliBeam:
         return EulerBernoulliBeam(item.length, rigidity, item.mass_per_length, load.mass,
-                                  modes if n_modes is None else n_modes, zeta, tip_inertia)
+                                  modes, zeta, tip_inertia)
 
     along_2 = (bending(item.flexural_rigidity_2, item.n_modes_2, inertia[1, 1])
                if item.n_modes_2 else None)
@@ -142,10 +137,52 @@ def _spatial_beam(item: FlexibleLinkDescription, n_modes: int | None, damping: f
                        torsion)
 
 
-def _modes(value: object) -> int:
-    if count(value, "n_modes") > MAX_MODES:
+#: The mode counts of a link that ``n_modes`` may give by name (a mapping), the least of each.
+_MODE_KEYS = {"modes": 1, "modes_2": 0, "torsion_modes": 0}
+
+
+def _overridden(item: FlexibleLinkDescription, modes: object, damping: float | None,
+                stiffening: bool | None, source: str) -> FlexibleLinkDescription:
+    """The link's description with from_urdf's overrides. ``modes`` an int: the modes of every
+    bending direction that has modes (a version-2 link's ``modes`` and ``modes_2``); a mapping:
+    the counts it names ("modes", "modes_2", "torsion_modes"; only "modes" for version 1)."""
+    where = f"{source}: flexible link '{item.link}'"
+    changes = {} if damping is None else {"damping_ratio": damping}
+    if stiffening is not None:
+        if stiffening and item.version == 2:
+            raise ModelError(f"{where}: geometric stiffening is not available for a spatial "
+                             "(version 2) link yet")
+        changes["geometric_stiffening"] = stiffening
+    if isinstance(modes, int):
+        modes = {"modes": modes, **({"modes_2": modes} if item.n_modes_2 else {})}
+    for key, value in (modes or {}).items():
+        if item.version == 1 and key != "modes":
+            raise InputError(f"{where} is planar (version 1): n_modes gives its 'modes' only, "
+                             f"not {key!r}")
+        changes[{"modes": "n_modes", "modes_2": "n_modes_2"}.get(key, key)] = value
+    if changes.get("torsion_modes") and item.torsional_rigidity is None:
+        raise InputError(f"{where} has no torsional rigidity (GJ) in its <section>: it cannot "
+                         "have torsion modes")
+    return replace(item, **changes)
+
+
+def _modes(value: object) -> int | dict[str, int]:
+    """An n_modes override: a count >= 1 of modes, or a mapping of :data:`_MODE_KEYS` to counts
+    (a version-2 link's each family)."""
+    if isinstance(value, Mapping):
+        unknown = sorted(set(value) - set(_MODE_KEYS))
+        if unknown:
+            raise InputError(f"n_modes names {unknown}; a link's mode counts are "
+                             f"{sorted(_MODE_KEYS)}")
+        return {key: _modes_count(v, f"n_modes[{key!r}]", _MODE_KEYS[key])
+                for key, v in value.items()}
+    return _modes_count(value, "n_modes", 1)
+
+
+def _modes_count(value: object, name: str, minimum: int) -> int:
+    if count(value, name, minimum) > MAX_MODES:
         raise InputError(modes_beyond_precision(value))
-    return value
+    return int(value)
 
 
 def _per_link(value: object, check) -> object:

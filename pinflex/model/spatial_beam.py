@@ -120,6 +120,13 @@ class SpatialBeam:
         return LineMass(g1, g2, c0, c1, self.line_modal_mass.copy(), self.stiffness.copy(),
                         self.damping.copy())
 
+    @property
+    def modes_argument(self) -> dict[str, int]:
+        """The ``n_modes`` that :meth:`FlexibleArm.from_urdf` takes to build this beam again:
+        the count of each family by its ``<flexible_link>`` attribute's name."""
+        return {"modes": self.n_y, "modes_2": self.n_z,
+                "torsion_modes": 0 if self.torsion is None else int(self.torsion.n_modes)}
+
     def tip_coordinates(self) -> dict[str, np.ndarray]:
         """The rows of S (:mod:`pinflex.model.chain`) by tip joint kind, (n_modes,) each: the
         deflections along y and z (psi(L) = 1), their slopes psi'(L) and the twist (chi(L) = 1),
