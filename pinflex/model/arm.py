@@ -165,7 +165,8 @@ class FlexibleArm:
     model : pinocchio.Model      the URDF's chain with each flexible link's tip joints
     flexible_links : tuple[FlexibleLink, ...]   in chain order
     coordinate_map : (nv_p, n)   S, with q_p = S q the extended model's coordinates
-    deflection_matrix : (F, M)   the links' tip deflections delta = D phi (psi(L) = 1)
+    deflection_matrix : (F, M)   the links' tip deflections delta = D phi (psi(L) = 1), a row
+                                 per bending direction with modes
     n_joints (N), n_modes (M, all links), nq = N + M, nx = 2 nq
     gravity : (3,) m/s^2         in the base frame
     joint_names : list[str]      the N joints
@@ -207,6 +208,10 @@ class FlexibleArm:
         self.coordinate_map.setflags(write=False)
         self.deflection_matrix = self._deflection_matrix()
         self.deflection_matrix.setflags(write=False)
+        #: the row of deflection_matrix that is delta, the last flexible link's tip deflection
+        #: along its e1 (its y: in the plane of a planar arm)
+        self.tip_deflection_row = len(self.deflection_matrix) - len(
+            self.flexible_links[-1].beam.deflection_rows)
         self.tip_frame = tip_frame
         self._lower = np.tril_indices(model.nv, -1)
         limits = self._theta_v
@@ -404,8 +409,9 @@ class FlexibleArm:
         return motion
 
     def tip_deflection(self, q: np.ndarray) -> float:
-        """delta = w(L) of the last flexible link = the sum of its phi_j (m), since psi_j(L) = 1."""
-        return float(self.deflections(q)[-1])
+        """delta = w(L) of the last flexible link along its e1 (its y) = the sum of its phi_j
+        (m), since psi_j(L) = 1 (row :attr:`tip_deflection_row` of :meth:`deflections`)."""
+        return float(self.deflections(q)[self.tip_deflection_row])
 
     def deflections(self, q: np.ndarray) -> np.ndarray:
         """Each flexible link's tip deflection w_f(L_f) (F,) m, in chain order."""

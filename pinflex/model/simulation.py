@@ -109,7 +109,7 @@ def simulate(arm: FlexibleArm, q0: np.ndarray, dq0: np.ndarray, duration: float,
     energies = np.array([arm.energy(qk, dqk, data) for qk, dqk in zip(q, dq)])
     return Simulation(
         arm=arm, t=t, q=q, dq=dq, tau=tau,
-        delta=q[:, arm.n_joints:] @ arm.deflection_matrix[-1],
+        delta=q[:, arm.n_joints:] @ arm.deflection_matrix[arm.tip_deflection_row],
         rigid_tip=np.array([arm.rigid_tip(qk[:arm.n_joints], data) for qk in q]),
         elastic_tip=np.array([arm.elastic_tip(qk, data) for qk in q]),
         kinetic=energies[:, 0], potential=energies[:, 1])
