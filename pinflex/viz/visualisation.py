@@ -73,7 +73,7 @@ def _meshcat():
 
 def export_html(motion: object, path: str | os.PathLike, *, magnification: float = 1.0,
                 fps: float = 30.0, segments: int = 24,
-                desired_path: np.ndarray | None = None) -> Path:
+                desired_path: np.ndarray | None = None, light: bool = False) -> Path:
     """Write an animated replay of ``motion`` to the HTML file ``path`` and return its path.
 
     Parameters
@@ -101,8 +101,14 @@ def export_html(motion: object, path: str | os.PathLike, *, magnification: float
         Number of boxes (>= 20) that draw the deformed flexible link, each along one chord of
         its centreline between x = L k / segments and L (k + 1) / segments.
     desired_path
-        (k, 2) tip positions (m) in the base XY plane, drawn as a line; it takes the place of the
-        path of ``problem.desired_tip``.
+        (k, Z) tip positions (m) in the base frame (Z = ``arm.task_dimension``: the XY plane of
+        a planar arm, 3-D for a spatial one), drawn as a line; it takes the place of the path
+        of ``problem.desired_tip``.
+    light
+        For a spatial arm (``arm.is_planar`` False), whose page draws its URDF's meshes
+        (:mod:`pinflex.viz.spatial_replay`): the collision meshes instead of the visual ones,
+        a page of about 1 MB instead of 8 to 14 MB (the UR5, the Panda). No effect on a planar
+        arm, drawn with boxes and cylinders.
 
     Raises :class:`pinflex.InputError` for a motion it cannot read, bad options or a path it
     cannot write. The file holds meshcat's viewer (from the installed ``meshcat`` package) and
@@ -112,12 +118,21 @@ def export_html(motion: object, path: str | os.PathLike, *, magnification: float
     if magnification > MAX_MAGNIFICATION:
         raise InputError(f"magnification must be at most {MAX_MAGNIFICATION:g} (a micrometre "
                          f"drawn as a metre), got {magnification:g}")
+    if not isinstance(light, bool):
+        raise InputError(f"light must be True or False, got {light!r}")
     options = _Options(magnification=magnification, fps=_positive(fps, "fps"),
-                       segments=_segment_count(segments))
+                       segments=_segment_count(segments), light=light)
     read = _read_motion(motion)
-    line = None if desired_path is None else _desired_path(desired_path)
+    line = (None if desired_path is None
+            else _desired_path(desired_path, read.arm.task_dimension))
     target = _output_path(path)
-    page = _page(_Scene(read, options, line))
+    if read.arm.is_planar:
+        scene = _Scene(read, options, line)
+    else:
+        from .spatial_replay import SpatialScene
+
+        scene = SpatialScene(read, options, line)
+    page = _page(scene)
     _write(target, page)
     return target
 
@@ -132,6 +147,7 @@ class _Options:
     magnification: float
     fps: float
     segments: int
+    light: bool = False          # a spatial arm's collision meshes instead of its visual ones
 
 
 @dataclass(frozen=True)
@@ -227,11 +243,11 @@ def _read_motion(motion: object) -> _Motion:
                    getattr(motion, "converged", True) is not False)
 
 
-def _desired_path(value: object) -> np.ndarray:
+def _desired_path(value: object, dimension: int = 2) -> np.ndarray:
     line = _real_array(value, "desired_path")
-    if line.ndim != 2 or line.shape[1] != 2 or len(line) < 2:
-        raise InputError(f"desired_path must have shape (k, 2), k >= 2 tip positions (m), got "
-                         f"shape {line.shape}")
+    if line.ndim != 2 or line.shape[1] != dimension or len(line) < 2:
+        raise InputError(f"desired_path must have shape (k, {dimension}), k >= 2 tip positions "
+                         f"(m), got shape {line.shape}")
     _require_finite(line, "desired_path")
     return line
 
@@ -572,9 +588,10 @@ class _Scene:
         except Exception as exc:
             raise InputError(f"motion.problem.desired_tip(t) failed: {exc}") from None
         value = _real_array(value, "motion.problem.desired_tip(t)")
-        if value.shape != (len(times), 2):
-            raise InputError(f"motion.problem.desired_tip(t) must return shape (m, 2) = "
-                             f"({len(times)}, 2) for m times, got {value.shape}")
+        z = self.motion.arm.task_dimension
+        if value.shape != (len(times), z):
+            raise InputError(f"motion.problem.desired_tip(t) must return shape (m, {z}) = "
+                             f"({len(times)}, {z}) for m times, got {value.shape}")
         _require_finite(value, "motion.problem.desired_tip(t)")
         return value
 
@@ -591,7 +608,10 @@ class _Scene:
 
         lowered = []
         for path, obj in self.objects:
-            lowered.append(cmd.SetObject(obj, path=at(path)).lower())
+            if isinstance(obj, dict):        # lowered already (a mesh file object: spatial_replay)
+                lowered.append({"type": "set_object", "object": obj, "path": at(path).lower()})
+            else:
+                lowered.append(cmd.SetObject(obj, path=at(path)).lower())
         for track in self.tracks:
             lowered.append(cmd.SetTransform(track.matrix, at(track.path)).lower())
         # The camera looks down on the arm's plane from above the middle of the motion, tilted a
@@ -616,6 +636,16 @@ class _Scene:
             animation.clips[at(track.path)] = anim.AnimationClip(tracks, fps=self.options.fps)
         lowered.append(cmd.SetAnimation(animation, play=True, repetitions=1).lower())
         return [umsgpack.packb(command) for command in lowered]
+
+    #: the page's script that frames the scene in the window (:data:`_BOOT`)
+    boot = None
+
+    def legend(self) -> str:
+        """The label's key to the colours."""
+        return ("links grey, flexible link orange, payload red; tip trace yellow"
+                + ("" if self.options.magnification == 1.0
+                   else " (magnified), true elastic tip white")
+                + ("; desired path green" if self.desired_drawn else ""))
 
     def camera(self) -> dict[str, list[float]]:
         """The camera's position and the point it looks at, in three.js world coordinates (m):
@@ -725,9 +755,7 @@ def _page(scene: _Scene) -> str:
     deflection = "deflection to scale" if mag == 1.0 else f"deflection x{mag:g}"
     failed = "" if scene.motion.converged else ", not converged"
     title = f"pinflex: {scene.name}, {scene.duration:.4g} s, {deflection}{failed}"
-    legend = ("links grey, flexible link orange, payload red; tip trace yellow"
-              + ("" if mag == 1.0 else " (magnified), true elastic tip white")
-              + ("; desired path green" if scene.desired_drawn else ""))
+    legend = scene.legend()
     label = (f"<b>{html.escape(scene.name)}</b>{'' if scene.motion.converged else ' (not converged)'}"
              f" &middot; {scene.duration:.4g} s from t = "
              f"{scene.motion.t[0]:.4g} s, {scene.options.fps:g} fps ({len(scene.keys)} frames) "
@@ -758,7 +786,7 @@ Its bundled libraries' licence notes:
 </script>
 <script type="application/json" id="pinflex-scene">{manifest}</script>
 <script type="application/json" id="pinflex-commands">{json.dumps(encoded)}</script>
-<script>{_BOOT}</script>
+<script>{scene.boot or _BOOT}</script>
 </body>
 </html>
 """
