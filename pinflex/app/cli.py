@@ -37,7 +37,9 @@ import pinocchio as pin
 
 from ..errors import ConvergenceWarning, InputError, MethodUnavailableError, PinflexError
 from ..model.arm import FlexibleArm, bundled_model
+from ..model.beam import EulerBernoulliBeam
 from ..model.description import ArmParameters, write_urdf
+from ..model.spatial_beam import SpatialBeam
 from ..ocp.constraints import joint_range_of
 from ..paper.cases import CASES, FORMULATIONS
 from ..results.solution import Solution, load_solution, npz_path
@@ -131,20 +133,63 @@ def _describe(arm: FlexibleArm) -> str:
 
 
 def _describe_beam(name: str, beam) -> list[str]:
-    """The lines of one flexible link: its beam and its clamped-loaded modes."""
+    """The lines of one flexible link: its beam and its clamped-loaded modes (a spatial beam's
+    by family: each bending plane's, then torsion's)."""
+    if isinstance(beam, SpatialBeam):
+        return _describe_spatial_beam(name, beam)
     lines = ["", f"  flexible link '{name}' (Euler-Bernoulli beam, clamped, loaded at the tip):",
              f"    L = {beam.length:g} m, EI = {beam.flexural_rigidity:.6g} N m^2, "
              f"rho*A = {beam.mass_per_length:.6g} kg/m, beam mass = {beam.mass:.6g} kg",
              f"    tip load m = {beam.tip_mass:g} kg (mu = {beam.mass_ratio:.4f}), "
              f"J = {beam.tip_inertia:g} kg m^2, damping ratio = {beam.damping_ratio:g}",
-             "",
-             f"  {'mode':>6s} {'beta L':>10s} {'omega rad/s':>12s} {'f Hz':>9s} {'a_j kg':>9s} "
+             ""]
+    return lines + _bending_table(beam)
+
+
+def _bending_table(beam: EulerBernoulliBeam, first: int = 1) -> list[str]:
+    """The mode table of one bending family, its modes numbered from ``first``."""
+    lines = [f"  {'mode':>6s} {'beta L':>10s} {'omega rad/s':>12s} {'f Hz':>9s} {'a_j kg':>9s} "
              f"{'b_j kg m':>9s} {'Mphi_jj kg':>11s}"]
     for j in range(beam.n_modes):
         omega = beam.natural_frequencies[j]
-        lines.append(f"  {j + 1:6d} {beam.eigenvalues[j]:10.6f} {omega:12.4f} "
+        lines.append(f"  {first + j:6d} {beam.eigenvalues[j]:10.6f} {omega:12.4f} "
                      f"{omega / (2 * np.pi):9.4f} {beam.a[j]:9.5f} {beam.b[j]:9.5f} "
                      f"{beam.modal_mass[j, j]:11.5f}")
+    return lines
+
+
+def _describe_spatial_beam(name: str, beam: SpatialBeam) -> list[str]:
+    """A spatial link's lines: the beam, then each family's modes, labelled, numbered as the
+    link's modal coordinates [phi_y, phi_z, theta] (omega rad/s, f = omega / 2 pi Hz)."""
+    y = beam.bending_y
+    lines = ["", f"  flexible link '{name}' (spatial Euler-Bernoulli beam, clamped, loaded at "
+                 "the tip; its clamp frame: x the beam, y = e1, z = e2):",
+             f"    L = {beam.length:g} m, rho*A = {y.mass_per_length:.6g} kg/m, beam mass = "
+             f"{y.mass:.6g} kg, tip load m = {y.tip_mass:g} kg (mu = {y.mass_ratio:.4f}), "
+             f"damping ratio = {beam.damping_ratio:g}"]
+    first = 1
+    for label, family, about in (("bending along y (e1)", y, "z"),
+                                 ("bending along z (e2)", beam.bending_z, "y")):
+        if family is None:
+            lines += ["", f"  {label}: rigid (no modes)"]
+            continue
+        lines += ["", f"  {label}: EI = {family.flexural_rigidity:.6g} N m^2, tip J about "
+                      f"{about} = {family.tip_inertia:g} kg m^2"]
+        lines += _bending_table(family, first)
+        first += family.n_modes
+    shaft = beam.torsion
+    if shaft is None:
+        return [*lines, "", "  torsion about x: rigid (no modes)"]
+    lines += ["", f"  torsion about x: GJ = {shaft.torsional_rigidity:.6g} N m^2, rho*I_p = "
+                  f"{shaft.polar_inertia_per_length:.6g} kg m, tip J about x = "
+                  f"{shaft.tip_inertia:g} kg m^2",
+              f"  {'mode':>6s} {'lambda':>10s} {'omega rad/s':>12s} {'f Hz':>9s} "
+              f"{'c_k kg m^2':>11s} {'Mtheta_kk':>11s}"]
+    for k in range(shaft.n_modes):
+        omega = shaft.natural_frequencies[k]
+        lines.append(f"  {first + k:6d} {shaft.eigenvalues[k]:10.6f} {omega:12.4f} "
+                     f"{omega / (2 * np.pi):9.4f} {shaft.line_c[k]:11.4e} "
+                     f"{shaft.modal_mass[k, k]:11.4e}")
     return lines
 
 
