@@ -492,3 +492,351 @@ def test_an_arm_whose_last_link_is_rigid(middle_flexible_arm, tmp_path):
             "/meshcat/middle_flexible/links/link3"} <= set(objects)
     assert len(beam_paths(manifest)) == 20
     check_beam(arm, motion, motion.q, path, frames=[0, 8, 15], magnification=20.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# Spatial arms: the URDF's meshes, the flexible link a tube along its 3-D centreline
+# ---------------------------------------------------------------------------------------------
+
+
+def swing(arm: pinflex.FlexibleArm, duration: float = 0.5, samples: int = 16,
+          bending: float = 4e-3, twist: float = 0.02, desired_tip=None) -> SimpleNamespace:
+    """What a Solution gives (problem.arm, t, x): the joints swung smoothly from a bent pose,
+    theta(t) = theta_0 + 0.3 sin^2(pi t / 2 T), and every mode vibrating at 3 Hz, bending
+    coordinates of amplitude ``bending`` (m) and twists of ``twist`` (rad), velocities exact."""
+    t = np.linspace(0.0, duration, samples)
+    nj = arm.n_joints
+    theta0 = np.linspace(0.4, -1.1, nj)
+    angle = np.pi * t / (2.0 * duration)
+    theta = theta0 + 0.3 * np.sin(angle)[:, None] ** 2
+    dtheta = 0.3 * np.pi / (2.0 * duration) * np.sin(2.0 * angle)[:, None] * np.ones(nj)
+    amplitude = np.concatenate([family_amplitudes(link, bending, twist)
+                                for link in arm.flexible_links])
+    omega = 2.0 * np.pi * 3.0
+    phi = amplitude * np.sin(omega * t + 0.4)[:, None]
+    dphi = amplitude * omega * np.cos(omega * t + 0.4)[:, None]
+    x = np.hstack([theta, phi, dtheta, dphi])
+    return SimpleNamespace(t=t, x=x, problem=SimpleNamespace(arm=arm, desired_tip=desired_tip))
+
+
+def family_amplitudes(link, bending: float, twist: float) -> np.ndarray:
+    """Per modal coordinate [phi_y, phi_z, theta] of a spatial link: bending or twist, halved
+    from mode to mode, the z family's of opposite sign."""
+    beam = link.beam
+    parts = [bending * 0.5 ** np.arange(beam.n_y),
+             -0.7 * bending * 0.5 ** np.arange(beam.n_z)]
+    n_twist = beam.n_modes - beam.n_y - beam.n_z
+    parts.append(twist * 0.5 ** np.arange(n_twist))
+    return np.concatenate(parts)
+
+
+def tube_ends(objects: dict, clips: dict, path: str, frame: int) -> tuple[np.ndarray, ...]:
+    """Both ends (3,) of a tube segment at a keyframe: a cylinder of height h turned onto its
+    node's x axis, the node stretched along x by its scale."""
+    [geometry] = objects[path]["geometries"]
+    clip = clips[path]
+    centre = clip["position"][1][frame]
+    rotation = Rotation.from_quat(clip["quaternion"][1][frame]).as_matrix()
+    half = 0.5 * clip["scale"][1][frame][0] * geometry["height"] * rotation[:, 0]
+    return centre - half, centre + half
+
+
+def drawn_kinematics(arm: pinflex.FlexibleArm, q: np.ndarray, magnification: float):
+    """Pinocchio's data at q (n,) with the modal coordinates magnified."""
+    drawn = np.array(q, dtype=float)
+    drawn[arm.n_joints:] *= magnification
+    data = arm.model.createData()
+    pin.forwardKinematics(arm.model, data, arm.coordinate_map @ drawn)
+    return drawn, data
+
+
+def check_tube(arm: pinflex.FlexibleArm, q: np.ndarray, page: Path, frames: list[int],
+               magnification: float = 1.0) -> None:
+    """At each keyframe k (drawn at sample q[k]): each flexible link's segments join end to end
+    from its clamp's origin, every end at (x_s, m v(x_s), m w(x_s)) in its clamp frame, the last
+    at the origin of its last tip joint, which carries the rest of the arm, to 1e-9 m."""
+    _, manifest, commands = read_page(page)
+    objects, clips = objects_of(commands), animation_of(commands)
+    root, nj = f"/meshcat/{manifest['arm']}/links", arm.n_joints
+    for k in frames:
+        _, data = drawn_kinematics(arm, q[k], magnification)
+        for link in arm.flexible_links:
+            paths = [p for p in beam_paths(manifest) if p.startswith(f"{root}/{link.name}/")]
+            ends = [tube_ends(objects, clips, p, k) for p in paths]
+            for (_, end), (start, _) in itertools.pairwise(ends):
+                np.testing.assert_allclose(end, start, rtol=0, atol=1e-9)
+            points = np.array([ends[0][0]] + [end for _, end in ends])
+            joint = data.oMi[link.pin_joint]
+            origin = joint.act(arm.model.frames[link.frame].placement.translation)
+            axes = joint.rotation @ link.clamp_rotation
+            local = (points - origin) @ axes
+            x = np.linspace(0.0, link.beam.length, len(paths) + 1)
+            phi = magnification * q[k, nj:][link.modes]
+            beam = link.beam
+            np.testing.assert_allclose(local[:, 0], x, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(local[:, 1], beam.bending_y.deflection(x, phi[:beam.n_y]),
+                                       rtol=0, atol=1e-9)
+            np.testing.assert_allclose(
+                local[:, 2], beam.bending_z.deflection(x, phi[beam.n_y:beam.n_y + beam.n_z]),
+                rtol=0, atol=1e-9)
+            last_tip_joint = max(j for j in range(arm.model.njoints)
+                                 if arm.model.names[j].startswith(f"{link.name}__tip_"))
+            np.testing.assert_allclose(points[-1], data.oMi[last_tip_joint].translation,
+                                       rtol=0, atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    from conftest import robot_arm
+
+    return robot_arm("ur5_flexible_forearm")
+
+
+@pytest.fixture(scope="module")
+def panda():
+    from conftest import robot_arm
+
+    return robot_arm("panda_flexible_tool")
+
+
+@pytest.fixture(scope="module")
+def ur5_page(ur5, tmp_path_factory) -> tuple[Path, SimpleNamespace, dict, list[dict]]:
+    motion = swing(ur5)
+    path = pinflex.export_html(motion, tmp_path_factory.mktemp("ur5") / "ur5.html")
+    _, manifest, commands = read_page(path)
+    return path, motion, manifest, commands
+
+
+def mesh_payloads(commands: list[dict]) -> dict[str, object]:
+    """path -> the mesh file's data sent with each mesh object."""
+    found = {}
+    for c in commands:
+        if c["type"] != "set_object":
+            continue
+        body = c["object"]
+        if body["object"]["type"] == "_meshfile_object":
+            found[c["path"]] = body["object"]["data"]
+        elif body["geometries"] and body["geometries"][0]["type"] == "_meshfile_geometry":
+            found[c["path"]] = body["geometries"][0]["data"]
+    return found
+
+
+def test_a_spatial_page_holds_each_mesh_once_and_hides_the_flexible_links(ur5_page, ur5):
+    from pinflex.viz.spatial_replay import geometry_model, one_material_per_geometry
+
+    path, _, manifest, commands = ur5_page
+    assert not list(path.parent.glob("*.part"))
+    geometry = geometry_model(ur5)
+    drawn = [g for g in geometry.geometryObjects if g.name != "forearm_link_0"]
+    assert manifest["hidden_geometries"] == ["forearm_link_0"]
+    payloads = mesh_payloads(commands)
+    # one object per drawn geometry, each with its own file's data, sent once
+    assert sorted(manifest["meshes"]) == sorted(payloads)
+    assert sorted(Path(f).name for f in manifest["meshes"].values()) == \
+        sorted(Path(g.meshPath).name for g in drawn)
+    for drawn_path, file in manifest["meshes"].items():
+        assert payloads[drawn_path] == one_material_per_geometry(Path(file).read_bytes())
+    texts = [v for v in payloads.values() if isinstance(v, str)]
+    assert len(set(texts)) == len(texts) == len(drawn)
+    forearm = next(g.meshPath for g in geometry.geometryObjects if g.name == "forearm_link_0")
+    assert one_material_per_geometry(Path(forearm).read_bytes()) not in texts
+    assert not any("forearm_link_0" in p for p in manifest["objects"])
+    # the animation moves the nodes only: no command but set_object carries a mesh
+    assert all("_meshfile" not in repr(c) for c in commands if c["type"] != "set_object")
+
+
+def test_the_meshes_ride_their_joints(ur5_page, ur5):
+    from pinflex.viz.spatial_replay import geometry_model
+
+    _, motion, _, commands = ur5_page
+    clips = animation_of(commands)
+    geometry = geometry_model(ur5)
+    q = motion.x[:, : ur5.nq]
+    for k in (0, 9, 15):
+        _, data = drawn_kinematics(ur5, q[k], 1.0)
+        for g in geometry.geometryObjects:
+            drawn_path = f"/meshcat/ur5_flexible_forearm/meshes/{g.name}"
+            if drawn_path not in clips:
+                continue
+            pose = data.oMi[g.parentJoint] * g.placement
+            np.testing.assert_allclose(clips[drawn_path]["position"][1][k], pose.translation,
+                                       rtol=0, atol=1e-9)
+            rotation = Rotation.from_quat(clips[drawn_path]["quaternion"][1][k]).as_matrix()
+            np.testing.assert_allclose(rotation, pose.rotation, rtol=0, atol=1e-9)
+
+
+def test_the_ur5_tube_follows_the_deformed_centreline(ur5_page, ur5):
+    path, motion, manifest, _ = ur5_page
+    q = motion.x[:, : ur5.nq]
+    assert np.max(np.abs(q[:, ur5.n_joints:])) > 1e-3                # visibly deformed
+    check_tube(ur5, q, path, frames=[0, 7, 15])
+    # the wrist rides the tube's end: wrist_1_joint sits where the tube ends
+    objects, clips = objects_of(read_page(path)[2]), animation_of(read_page(path)[2])
+    last = manifest["beam_segments"][-1]
+    _, data = drawn_kinematics(ur5, q[7], 1.0)
+    np.testing.assert_allclose(tube_ends(objects, clips, last, 7)[1],
+                               data.oMi[ur5.pin_joints[3]].translation, rtol=0, atol=1e-9)
+    assert manifest["tube_radius"]["forearm_link"] == pytest.approx(
+        np.sqrt((0.020**2 + 0.018**2) / 2.0), rel=1e-3)       # the 40/36 mm tube's gyration
+
+
+def test_the_panda_tool_ends_at_the_elastic_tip_magnified(panda, tmp_path):
+    motion = swing(panda, bending=2e-3)
+    q = motion.x[:, : panda.nq]
+    path = pinflex.export_html(motion, tmp_path / "panda.html", magnification=20.0)
+    check_tube(panda, q, path, frames=[0, 8, 15], magnification=20.0)
+    _, manifest, commands = read_page(path)
+    objects, clips = objects_of(commands), animation_of(commands)
+    assert manifest["hidden_geometries"] == ["tool_0"]
+    assert manifest["tube_radius"]["tool"] == pytest.approx(0.01, abs=1e-12)   # its cylinder's
+    last = manifest["beam_segments"][-1]
+    payload = clips["/meshcat/panda_flexible_tool/meshes/tool_payload_0"]["position"][1]
+    for k in (0, 8, 15):
+        drawn, _ = drawn_kinematics(panda, q[k], 20.0)
+        tip = panda.elastic_tip(drawn)
+        np.testing.assert_allclose(tube_ends(objects, clips, last, k)[1], tip, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(payload[k], tip, rtol=0, atol=1e-9)   # rides the tip joints
+        # the drawn tip is the rigid tip plus 20 times the deflection, to first order
+        rigid, true = panda.rigid_tip(q[k, :panda.n_joints]), panda.elastic_tip(q[k])
+        assert np.linalg.norm(tip - rigid - 20.0 * (true - rigid)) \
+            < 0.05 * np.linalg.norm(20.0 * (true - rigid))
+    assert objects["/meshcat/panda_flexible_tool/meshes/tool_payload_0"]["geometries"][0][
+        "type"] == "CylinderGeometry"
+    traces = {name: line_points(objects, f"/meshcat/panda_flexible_tool/{name}")
+              for name in ("elastic_tip_trace", "magnified_tip_trace")}
+    np.testing.assert_allclose(traces["elastic_tip_trace"], panda.elastic_tip_batch(q)[0],
+                               rtol=0, atol=1e-6)
+
+
+def test_the_tubes_cross_section_turns_with_the_twist(ur5, tmp_path):
+    """Twist alone (no bending): each segment's cross-section axis e1' is the clamp's e1 turned
+    by chi(x_mid)^T theta about the beam axis, and every segment's rotation is proper."""
+    motion = swing(ur5, bending=0.0, twist=0.05)
+    q = motion.x[:, : ur5.nq]
+    _, manifest, commands = read_page(pinflex.export_html(motion, tmp_path / "twist.html"))
+    clips = animation_of(commands)
+    [link] = ur5.flexible_links
+    paths = beam_paths(manifest)
+    x = np.linspace(0.0, link.beam.length, len(paths) + 1)
+    middle = 0.5 * (x[1:] + x[:-1])
+    for k in (3, 12):
+        _, data = drawn_kinematics(ur5, q[k], 1.0)
+        axes = data.oMi[link.pin_joint].rotation @ link.clamp_rotation
+        twist = link.beam.torsion.twist(middle, q[k, ur5.n_joints:][link.modes][-1:])
+        assert np.max(np.abs(twist)) > 0.01
+        for s, segment in enumerate(paths):
+            rotation = Rotation.from_quat(clips[segment]["quaternion"][1][k]).as_matrix()
+            np.testing.assert_allclose(rotation.T @ rotation, np.eye(3), rtol=0, atol=1e-12)
+            assert np.linalg.det(rotation) == pytest.approx(1.0, abs=1e-12)
+            np.testing.assert_allclose(rotation[:, 0], axes[:, 0], rtol=0, atol=1e-9)
+            expected = np.cos(twist[s]) * axes[:, 1] + np.sin(twist[s]) * axes[:, 2]
+            np.testing.assert_allclose(rotation[:, 1], expected, rtol=0, atol=1e-9)
+
+
+def test_the_spatial_frame_holds_the_whole_motion(ur5_page, ur5):
+    _, motion, manifest, _ = ur5_page
+    frame = manifest["frame"]
+    low, high = np.array(frame["low"]), np.array(frame["high"])
+    q = motion.x[:, : ur5.nq]
+    tips = ur5.elastic_tip_batch(q)[0]
+    joints = np.array([drawn_kinematics(ur5, state, 1.0)[1].oMi[j].translation
+                       for state in q for j in ur5.pin_joints])
+    for points in (tips, joints, np.array(frame["outline"])):
+        assert np.all(points >= low - 1e-5) and np.all(points <= high + 1e-5)
+    # the outline is the hull's vertices: the box's extremes are among them
+    outline = np.array(frame["outline"])
+    np.testing.assert_allclose(outline.min(axis=0), low, atol=1e-5)
+    np.testing.assert_allclose(outline.max(axis=0), high, atol=1e-5)
+
+
+def test_a_light_spatial_page_draws_the_collision_meshes(ur5, ur5_page, tmp_path):
+    from pinflex.viz.spatial_replay import geometry_model
+
+    motion = ur5_page[1]
+    path = pinflex.export_html(motion, tmp_path / "light.html", light=True)
+    _, manifest, _ = read_page(path)
+    assert manifest["light"] is True and manifest["hidden_geometries"] == ["forearm_link_0"]
+    collision = geometry_model(ur5, light=True)
+    stl = {g.name for g in collision.geometryObjects if g.meshPath.endswith(".stl")}
+    drawn = {Path(p).name: f for p, f in manifest["meshes"].items()}
+    assert {n for n, f in drawn.items() if f.endswith(".stl")} == stl - {"forearm_link_0"}
+    assert {f for f in drawn.values() if not f.endswith(".stl")} == {"BOX"}   # the ee_link box
+    # the light page is the visual one's size over four at least, under 2.5 MB
+    assert path.stat().st_size < min(2.5e6, ur5_page[0].stat().st_size / 4)
+    check_tube(ur5, motion.x[:, : ur5.nq], path, frames=[5])
+
+
+def test_a_spatial_desired_path_is_drawn_in_3d(ur5, tmp_path):
+    def helix(t: np.ndarray) -> np.ndarray:
+        t = np.asarray(t)
+        return np.column_stack([0.4 + 0.05 * np.cos(t), 0.1 + 0.05 * np.sin(t), 0.3 + 0.1 * t])
+
+    motion = swing(ur5, desired_tip=helix)
+    _, _, commands = read_page(pinflex.export_html(motion, tmp_path / "helix.html"))
+    objects, clips = objects_of(commands), animation_of(commands)
+    line = line_points(objects, "/meshcat/ur5_flexible_forearm/desired_path")
+    np.testing.assert_allclose(line, helix(np.linspace(0.0, 0.5, len(line))), atol=1e-6)
+    marker = clips["/meshcat/ur5_flexible_forearm/desired_tip"]["position"][1]
+    np.testing.assert_allclose(marker, helix(np.arange(16) / 30.0), atol=1e-12)
+    given = np.array([[0.4, 0.1, 0.3], [0.5, 0.0, 0.2]])
+    _, _, commands = read_page(pinflex.export_html(motion, tmp_path / "given.html",
+                                                   desired_path=given))
+    np.testing.assert_allclose(
+        line_points(objects_of(commands), "/meshcat/ur5_flexible_forearm/desired_path"), given,
+        atol=1e-6)
+    with pytest.raises(InputError, match=r"desired_path must have shape \(k, 3\)"):
+        pinflex.export_html(motion, tmp_path / "bad.html", desired_path=given[:, :2])
+    bad = swing(ur5, desired_tip=lambda t: np.zeros((len(t), 2)))
+    with pytest.raises(InputError, match=r"desired_tip\(t\) must return shape \(m, 3\)"):
+        pinflex.export_html(bad, tmp_path / "bad.html")
+    assert not (tmp_path / "bad.html").exists()
+
+
+def test_a_spatial_page_that_cannot_be_built_leaves_the_old_one(ur5, ur5_page, tmp_path):
+    import copy
+
+    target = tmp_path / "kept.html"
+    motion = ur5_page[1]
+    pinflex.export_html(motion, target, light=True)
+    before = target.read_bytes()
+    broken = copy.copy(ur5)
+    broken.package_dirs = (str(tmp_path / "nowhere"),)
+    with pytest.raises(pinflex.PinflexError, match="meshes"):
+        pinflex.export_html(SimpleNamespace(arm=broken, t=motion.t, x=motion.x), target)
+    assert target.read_bytes() == before
+    with pytest.raises(InputError, match="light must be True or False"):
+        pinflex.export_html(motion, target, light="yes")
+
+
+def test_one_material_per_geometry_keeps_every_triangle():
+    from conftest import robots_installed
+    from lxml import etree
+
+    from pinflex.viz.spatial_replay import one_material_per_geometry
+
+    if not robots_installed():
+        pytest.skip("example-robot-data is not installed")
+    from pinflex.model.robot_data import package_share
+
+    folder = Path(package_share()) / "example-robot-data/robots/ur_description/meshes/ur5/visual"
+    original = (folder / "wrist2.dae").read_bytes()
+    split = etree.fromstring(one_material_per_geometry(original).encode("utf-8"))
+    source = etree.fromstring(original)
+
+    def triangles(root):
+        return sorted((t.get("material"), int(t.get("count"))) for t in root.iter("{*}triangles"))
+
+    assert triangles(split) == triangles(source)
+    assert all(len(g.findall("{*}mesh/{*}triangles")) == 1 for g in split.iter("{*}geometry"))
+    instances = list(split.iter("{*}instance_geometry"))
+    assert len(instances) == len(triangles(source)) == 3
+    ids = [e.get("id") for e in split.iter() if isinstance(e.tag, str) and e.get("id")]
+    assert len(ids) == len(set(ids))
+    for instance in instances:
+        [geometry] = [g for g in split.iter("{*}geometry")
+                      if g.get("id") == instance.get("url")[1:]]
+        [bound] = list(instance.iter("{*}instance_material"))
+        assert bound.get("symbol") == geometry.find("{*}mesh/{*}triangles").get("material")
+    # one mesh alone, which the viewer keeps whole: unchanged
+    base = (folder / "base.dae").read_bytes()
+    assert one_material_per_geometry(base) == base.decode("utf-8")

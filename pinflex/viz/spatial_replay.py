@@ -250,26 +250,34 @@ class SpatialScene(_Scene):
                              / beam.bending_y.mass_per_length)
         return 0.025 * beam.length
 
-    def centreline(self, link, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The drawn centreline (m, len(x), 3) in the base at every frame, and the drawn twist
-        (m, len(x)) rad: r = O_c + R_c (x, v, w) (module docstring), deformation magnified."""
-        beam, nj = link.beam, self.motion.arm.n_joints
-        phi = self.options.magnification * self.q[:, nj:][:, link.modes]
+    def _drawn_modes(self, link) -> np.ndarray:
+        """The link's modal coordinates as drawn (magnified) at every frame (m, n_link)."""
+        nj = self.motion.arm.n_joints
+        return self.options.magnification * self.q[:, nj:][:, link.modes]
+
+    def centreline(self, link, x: np.ndarray) -> np.ndarray:
+        """The drawn centreline (m, len(x), 3) in the base at every frame at the points x (m):
+        r = O_c + R_c (x, v, w) (module docstring), the deformation magnified."""
+        beam, phi = link.beam, self._drawn_modes(link)
         local = np.zeros((len(phi), len(x), 3))
         local[..., 0] = x
-        twist = np.zeros((len(phi), len(x)))
         if isinstance(beam, SpatialBeam):
             ny, nz = beam.n_y, beam.n_z
             local[..., 1] = phi[:, :ny] @ beam.bending_y.mode_shapes(x)
             if beam.bending_z is not None:
                 local[..., 2] = phi[:, ny:ny + nz] @ beam.bending_z.mode_shapes(x)
-            if beam.torsion is not None:
-                twist = phi[:, ny + nz:] @ beam.torsion.mode_shapes(x)
         else:                         # a planar family on a spatial chain: along the clamp's y
             local[..., 1] = phi @ beam.mode_shapes(x)
         frames = self.clamp_frames(link)
-        points = frames[:, None, :3, 3] + np.einsum("mij,msj->msi", frames[:, :3, :3], local)
-        return points, twist
+        return frames[:, None, :3, 3] + np.einsum("mij,msj->msi", frames[:, :3, :3], local)
+
+    def twist(self, link, x: np.ndarray) -> np.ndarray:
+        """The drawn twist chi(x)^T theta (m, len(x)) rad at the points x (m), 0 without
+        torsion modes."""
+        beam, phi = link.beam, self._drawn_modes(link)
+        if not isinstance(beam, SpatialBeam) or beam.torsion is None:
+            return np.zeros((len(phi), len(x)))
+        return phi[:, beam.n_y + beam.n_z:] @ beam.torsion.mode_shapes(x)
 
     def _tube(self, f: int, link) -> np.ndarray:
         """Flexible link f as S cylinders, each from x_s to x_(s+1) = L (s + 1) / S on the drawn
@@ -277,11 +285,11 @@ class SpatialScene(_Scene):
         twist at its middle. Returns the centreline's points (m, S + 1, 3)."""
         n_seg, length = self.options.segments, link.beam.length
         x = np.linspace(0.0, length, n_seg + 1)
-        points, twist = self.centreline(link, x)
+        points = self.centreline(link, x)
         chord = np.diff(points, axis=1)                                   # (m, S, 3)
         span = np.linalg.norm(chord, axis=-1)
         axis = chord / span[..., None]
-        angle = 0.5 * (twist[:, 1:] + twist[:, :-1])
+        angle = self.twist(link, 0.5 * (x[1:] + x[:-1]))
         frames = self.clamp_frames(link)[:, None, :3, :3]
         e1 = np.cos(angle)[..., None] * frames[..., 1] + np.sin(angle)[..., None] * frames[..., 2]
         e1 = e1 - np.sum(e1 * axis, axis=-1, keepdims=True) * axis       # square to the chord
