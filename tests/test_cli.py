@@ -113,6 +113,34 @@ def test_model_shows_the_urdfs_position_range(capsys: pytest.CaptureFixture[str]
     assert [row[-1] for row in rows] == ["-1.000..0.600", "-6.283..6.283", "none"]
 
 
+@pytest.mark.parametrize("name", ["ur5_flexible_forearm", "panda_flexible_tool"])
+def test_model_of_a_spatial_arm_gives_each_familys_frequencies(
+        capsys: pytest.CaptureFixture[str], name: str) -> None:
+    from conftest import robot_arm
+
+    arm = robot_arm(name)
+    status, out, err = run(capsys, "model", str(bundled_model(name)))
+    assert (status, err) == (0, "")
+    [beam] = [link.beam for link in arm.flexible_links]
+    sections = re.split(r"\n\s*\n", out)
+    families = [("bending along y", beam.bending_y), ("bending along z", beam.bending_z),
+                ("torsion about x", beam.torsion)]
+    numbers = []
+    for label, family in families:
+        [section] = [part for part in sections if part.strip().startswith(label)]
+        # mode, eigenvalue, omega rad/s, f Hz, then the family's modal integrals
+        rows = [line.split() for line in section.splitlines()[2:]]
+        if family is None:
+            assert "rigid" in section and not rows
+            continue
+        omega = family.natural_frequencies
+        assert [float(row[2]) for row in rows] == [round(w, 4) for w in omega]
+        assert [float(row[3]) for row in rows] == [round(w / (2.0 * np.pi), 4) for w in omega]
+        numbers += [int(row[0]) for row in rows]
+    # numbered as the link's modal coordinates [phi_y, phi_z, theta]
+    assert numbers == list(range(1, beam.n_modes + 1))
+
+
 def test_model_modes_option(capsys: pytest.CaptureFixture[str]) -> None:
     status, out, err = run(capsys, "model", "--modes", "4")
     assert (status, err) == (0, "")
@@ -556,6 +584,21 @@ def test_animate_a_saved_solution(capsys: pytest.CaptureFixture[str], tmp_path: 
     assert re.search(r"<title>pinflex: [^<]*, 3 s, deflection x5</title>", text)
     manifest = json.loads(re.search(r'id="pinflex-scene">(.*?)</script>', text, re.S).group(1))
     assert manifest["magnification"] == 5.0
+
+
+def test_animate_light_leaves_a_planar_page_as_it_is(capsys: pytest.CaptureFixture[str],
+                                                    tmp_path: Path,
+                                                    solved: tuple[Path, int, str, str]) -> None:
+    pages = []
+    for option in ([], ["--light"]):
+        page = tmp_path / f"motion{len(option)}.html"
+        status, _, err = run(capsys, "animate", str(solved[0] / "small.json"), "-o", str(page),
+                             "--fps", "10", *option)
+        assert (status, err) == (0, "")
+        text = page.read_text()
+        pages.append(json.loads(re.search(r'id="pinflex-scene">(.*?)</script>', text,
+                                          re.S).group(1)))
+    assert pages[0] == pages[1] and "light" not in pages[1]
 
 
 def test_animate_default_output_is_beside_the_solution(capsys: pytest.CaptureFixture[str],

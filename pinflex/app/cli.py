@@ -352,7 +352,7 @@ def _solve_files(solution, out: Path, stem: str, args: argparse.Namespace) -> li
     written = [npz, npz.with_suffix(".json"), *save_figures(solution, out)]
     if not args.no_html:
         written.append(export_html(solution, out / f"{stem}.html",
-                                   magnification=args.magnification))
+                                   magnification=args.magnification, light=args.light))
     return written
 
 
@@ -473,7 +473,8 @@ def _cmd_animate(args: argparse.Namespace) -> int:
         raise InputError(f"{path} is not a pinflex solution (or of another version): "
                          f"{type(exc).__name__}: {exc}") from None
     out = writable_file(Path(args.output) if args.output else path.with_suffix(".html"))
-    page = export_html(solution, out, magnification=args.magnification, fps=args.fps)
+    page = export_html(solution, out, magnification=args.magnification, fps=args.fps,
+                       light=args.light)
     verdict = "" if solution.converged else "; the solution did NOT converge"
     print(f"wrote {page} ({solution.t[-1] - solution.t[0]:g} s at {args.fps:g} fps, deflection "
           f"magnified {args.magnification:g} times{verdict})")
@@ -610,6 +611,7 @@ def _solve_verb(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--tol", type=float, default=1e-6,
                         help="solve_bvp tolerance of the final solve (default 1e-6)")
     parser.add_argument("--no-html", action="store_true", help="write no HTML animation")
+    _light_option(parser)
     parser.add_argument("--magnification", type=float, default=DEFAULT_MAGNIFICATION, metavar="X",
                         help=f"deflection magnification in the animation (default "
                              f"{DEFAULT_MAGNIFICATION:g})")
@@ -688,7 +690,16 @@ def _animate_verb(sub: argparse._SubParsersAction) -> None:
                              f"{DEFAULT_MAGNIFICATION:g})")
     parser.add_argument("--fps", type=float, default=30.0,
                         help="keyframes per second of motion time (default 30)")
+    _light_option(parser)
     parser.set_defaults(run=_cmd_animate)
+
+
+def _light_option(parser: argparse.ArgumentParser) -> None:
+    """--light: a spatial arm's page with its collision meshes (about 1.5 MB instead of 9 to
+    15 MB for the UR5 and the Panda)."""
+    parser.add_argument("--light", action="store_true",
+                        help="draw a spatial arm with its URDF's collision meshes, a page of "
+                             "about 1.5 MB instead of 9 to 15 MB (no effect on a planar arm)")
 
 
 def _validate_verb(sub: argparse._SubParsersAction) -> None:
