@@ -167,3 +167,128 @@ def test_the_whole_motion_is_framed_clear_of_the_controls(opened, size):
     # and it fills the free part: the box spans most of its width or its height
     spans = np.ptp(corners, axis=0) / [found["panel"], height - found["label"]]
     assert spans.max() > 0.8, spans
+
+
+# ---------------------------------------------------------------------------------------------
+# A spatial arm: the UR5's page, its meshes and its tube
+# ---------------------------------------------------------------------------------------------
+
+# Each mesh node's three.js object: its type, its vertex count and whether every material it
+# draws with is a material (a mesh of several materials merged wrongly has an array in their
+# place and is not drawn).
+MESHES = """
+var found = {};
+arguments[0].forEach(function (path) {
+  var node = viewer.scene;
+  path.split("/").filter(function (s) { return s.length; }).forEach(function (name) {
+    node = node && node.children.find(function (c) { return c.name === name; });
+  });
+  var mesh = node && node.children[0];
+  if (!mesh) { found[path] = null; return; }
+  var materials = Array.isArray(mesh.material) ? mesh.material : [mesh.material];
+  found[path] = [mesh.type, mesh.geometry.attributes.position.count,
+                 materials.every(function (m) { return m && m.isMaterial === true; })];
+});
+return found;
+"""
+
+
+@pytest.fixture(scope="module")
+def ur5_page(tmp_path_factory) -> tuple[Path, dict, object]:
+    from conftest import robot_arm
+    from test_visualisation import swing
+
+    motion = swing(robot_arm("ur5_flexible_forearm"))
+    path = pinflex.export_html(motion, tmp_path_factory.mktemp("ur5") / "ur5.html")
+    _, manifest, _ = read_page(path)
+    return path, manifest, motion
+
+
+@pytest.fixture(scope="module")
+def ur5_opened(browser, ur5_page):
+    path, manifest, _ = ur5_page
+    browser.set_window_size(1280, 800)
+    browser.get(path.resolve().as_uri())
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    WebDriverWait(browser, 60).until(lambda b: b.execute_script(
+        "return typeof viewer === 'object' && viewer.animator.actions.length;")
+        == len(manifest["animated"]))
+    return browser
+
+
+def test_the_ur5_page_renders_its_meshes_without_errors_or_network(ur5_opened, ur5_page):
+    path, manifest, _ = ur5_page
+    errors = [entry for entry in ur5_opened.get_log("browser") if entry["level"] == "SEVERE"]
+    assert not errors, errors
+    requested = [json.loads(entry["message"])["message"]["params"]["request"]["url"]
+                 for entry in ur5_opened.get_log("performance")
+                 if '"Network.requestWillBeSent"' in entry["message"]]
+    assert path.resolve().as_uri() in requested
+    assert not [url for url in requested if url.split(":", 1)[0] in {"http", "https", "ws", "wss"}]
+    meshes = ur5_opened.execute_script(MESHES, list(manifest["meshes"]))
+    assert set(meshes) == set(manifest["meshes"]) and len(meshes) == 6
+    for found in meshes.values():
+        kind, vertices, drawable = found
+        assert kind == "Mesh" and vertices > 1000 and drawable, found
+    segments = ur5_opened.execute_script(DRAWN, manifest["beam_segments"])
+    assert set(segments.values()) == {"Mesh"}
+
+
+def test_the_ur5_wrist_rides_the_tube_in_the_browser(ur5_opened, ur5_page):
+    from test_visualisation import drawn_kinematics
+
+    motion = ur5_page[2]
+
+    arm = motion.problem.arm
+    for k in (0, 8, 15):
+        ur5_opened.execute_script("viewer.animator.pause(); viewer.animator.seek(arguments[0]);",
+                                  k / 30)
+        position = ur5_opened.execute_script(
+            "return viewer.scene.getObjectByName('ur5_flexible_forearm').getObjectByName("
+            "'meshes').getObjectByName('wrist_1_link_0').position.toArray();")
+        _, data = drawn_kinematics(arm, motion.x[k, : arm.nq], 1.0)
+        np.testing.assert_allclose(position, data.oMi[arm.pin_joints[3]].translation, rtol=0,
+                                   atol=1e-5)                       # float32 keys
+
+
+def test_the_ur5_canvas_shows_the_tube_and_the_meshes(ur5_opened, tmp_path):
+    from PIL import Image
+
+    ur5_opened.execute_script("viewer.animator.seek(0.25); viewer.render();")
+    png = ur5_opened.get_screenshot_as_png()
+    (tmp_path / "ur5.png").write_bytes(png)
+    image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    orange = (r > 150) & (g > 50) & (g < r - 50) & (b < g)
+    assert orange.sum() > 500, orange.sum()
+    dark = (r < 60) & (g < 60) & (b < 70)                   # the meshes' black housings
+    assert dark.sum() > 2000, dark.sum()
+
+
+# The hull of the motion (frame.outline) on the screen in CSS pixels after the page framed it.
+FRAMED_3D = """
+pinflexFrame();
+viewer.camera.updateMatrixWorld();
+var frame = JSON.parse(document.getElementById("pinflex-scene").textContent).frame;
+var points = frame.outline.map(function (p) {
+  var v = viewer.camera.position.clone().set(p[0], p[2], -p[1]);
+  v.project(viewer.camera);
+  return [(v.x + 1) / 2 * window.innerWidth, (1 - v.y) / 2 * window.innerHeight];
+});
+return {points: points, panel: viewer.gui.domElement.getBoundingClientRect().left,
+        label: document.getElementById("pinflex-label").getBoundingClientRect().bottom,
+        size: [window.innerWidth, window.innerHeight]};
+"""
+
+
+@pytest.mark.parametrize("size", [(1280, 720), (800, 600)])
+def test_the_ur5_motion_is_framed_clear_of_the_controls(ur5_opened, size):
+    ur5_opened.set_window_size(*size)
+    found = ur5_opened.execute_script(FRAMED_3D)
+    points = np.array(found["points"])
+    width, height = found["size"]
+    assert 0.0 <= points[:, 0].min() and points[:, 0].max() <= found["panel"] <= width
+    assert found["label"] <= points[:, 1].min() and points[:, 1].max() <= height
+    spans = np.ptp(points, axis=0) / [found["panel"], height - found["label"]]
+    assert spans.max() > 0.8, spans
