@@ -8,6 +8,7 @@ geometry sizes from set_object, poses from the set_animation keyframes.
 from __future__ import annotations
 
 import base64
+import gzip
 import itertools
 import json
 import re
@@ -51,7 +52,15 @@ def read_page(path: Path) -> tuple[str, dict, list[dict]]:
         assert match, f"no {name} block in {path}"
         return match.group(1)
 
-    commands = [umsgpack.unpackb(base64.b64decode(c)) for c in json.loads(block("pinflex-commands"))]
+    packed = json.loads(block("pinflex-commands"))
+    if isinstance(packed, dict):          # a spatial page: gzip of the commands, each after its length
+        joined, packed = gzip.decompress(base64.b64decode(packed["gzip"])), []
+        at = 0
+        while at < len(joined):
+            length = int.from_bytes(joined[at:at + 4], "little")
+            packed.append(base64.b64encode(joined[at + 4:at + 4 + length]))
+            at += 4 + length
+    commands = [umsgpack.unpackb(base64.b64decode(c)) for c in packed]
     return text, json.loads(block("pinflex-scene")), commands
 
 
@@ -626,6 +635,9 @@ def test_a_spatial_page_holds_each_mesh_once_and_hides_the_flexible_links(ur5_pa
 
     path, _, manifest, commands = ur5_page
     assert not list(path.parent.glob("*.part"))
+    text = path.read_text(encoding="utf-8")
+    assert not re.search(r"""(?:src|href)\s*=\s*["']?\s*(?:https?:)?//""", text, re.I)
+    assert "viewer.connect(" not in text and path.stat().st_size < 5e6    # gzipped: 3.5 MB
     geometry = geometry_model(ur5)
     drawn = [g for g in geometry.geometryObjects if g.name != "forearm_link_0"]
     assert manifest["hidden_geometries"] == ["forearm_link_0"]
@@ -761,8 +773,8 @@ def test_a_light_spatial_page_draws_the_collision_meshes(ur5, ur5_page, tmp_path
     drawn = {Path(p).name: f for p, f in manifest["meshes"].items()}
     assert {n for n, f in drawn.items() if f.endswith(".stl")} == stl - {"forearm_link_0"}
     assert {f for f in drawn.values() if not f.endswith(".stl")} == {"BOX"}   # the ee_link box
-    # the light page is the visual one's size over four at least, under 2.5 MB
-    assert path.stat().st_size < min(2.5e6, ur5_page[0].stat().st_size / 4)
+    # the light page is under half the visual one (gzipped both), under 1.5 MB
+    assert path.stat().st_size < min(1.5e6, ur5_page[0].stat().st_size / 2)
     check_tube(ur5, motion.x[:, : ur5.nq], path, frames=[5])
 
 

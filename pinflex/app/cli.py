@@ -695,11 +695,11 @@ def _animate_verb(sub: argparse._SubParsersAction) -> None:
 
 
 def _light_option(parser: argparse.ArgumentParser) -> None:
-    """--light: a spatial arm's page with its collision meshes (about 1.5 MB instead of 9 to
-    15 MB for the UR5 and the Panda)."""
+    """--light: a spatial arm's page with its collision meshes (about 1.1 MB instead of 3.5
+    and 6.1 MB for the UR5 and the Panda)."""
     parser.add_argument("--light", action="store_true",
                         help="draw a spatial arm with its URDF's collision meshes, a page of "
-                             "about 1.5 MB instead of 9 to 15 MB (no effect on a planar arm)")
+                             "about 1.1 MB instead of 3.5 to 6 MB (no effect on a planar arm)")
 
 
 def _validate_verb(sub: argparse._SubParsersAction) -> None:

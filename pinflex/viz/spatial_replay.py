@@ -364,6 +364,21 @@ class SpatialScene(_Scene):
 
         return {"target": three(centre), "position": three(position)}
 
+    @staticmethod
+    def packed(commands: list[bytes]) -> str:
+        """The page's commands block: {"gzip": base64 of gzip of the commands, each after its
+        length (4 bytes, little-endian)}. The meshes' text compresses about 3 times, which
+        brings the UR5's page from 9 to 3.6 MB and the Panda's from 15 to 6 MB; the page
+        inflates it with the browser's DecompressionStream."""
+        import base64
+        import gzip
+        import json
+
+        joined = b"".join(len(c).to_bytes(4, "little") + c for c in commands)
+        # mtime=0: the same scene makes the same page
+        return json.dumps({"gzip": base64.b64encode(gzip.compress(joined, 6, mtime=0))
+                           .decode("ascii")})
+
     def legend(self) -> str:
         meshes = ("collision meshes (light page)" if self.options.light
                   else "the URDF's meshes in their own colours")
@@ -521,16 +536,28 @@ def check_desired_path(line: np.ndarray, dimension: int) -> np.ndarray:
 BOOT = """
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 (function () {
-  // Each command is what meshcat's server would send as one websocket message.
-  var commands = JSON.parse(document.getElementById("pinflex-commands").textContent);
-  commands.forEach(function (encoded) {
-    var text = atob(encoded), bytes = new Uint8Array(text.length);
-    for (var i = 0; i < text.length; i++) bytes[i] = text.charCodeAt(i);
-    viewer.handle_command_bytearray(bytes);
-  });
-  viewer.gui.open();   // show meshcat's controls, the animation's play / pause / time among them
-  pinflexFrame();
-  window.addEventListener("resize", pinflexFrame);
+  // The commands, gzipped, each after its length: each is what meshcat's server would send as
+  // one websocket message.
+  var packed = JSON.parse(document.getElementById("pinflex-commands").textContent);
+  var text = atob(packed.gzip), bytes = new Uint8Array(text.length);
+  for (var i = 0; i < text.length; i++) bytes[i] = text.charCodeAt(i);
+  if (typeof DecompressionStream !== "function") {
+    document.getElementById("pinflex-label").textContent =
+      "This browser cannot inflate the page's scene (no DecompressionStream): open it in a current one.";
+    return;
+  }
+  var inflated = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"));
+  new Response(inflated).arrayBuffer().then(function (buffer) {
+    var view = new DataView(buffer), at = 0;
+    while (at < buffer.byteLength) {
+      var length = view.getUint32(at, true);
+      viewer.handle_command_bytearray(new Uint8Array(buffer.slice(at + 4, at + 4 + length)));
+      at += 4 + length;
+    }
+    viewer.gui.open();   // meshcat's controls, the animation's play / pause / time among them
+    pinflexFrame();
+    window.addEventListener("resize", pinflexFrame);
+  }).catch(function (error) { console.error("pinflex: the scene could not be read: " + error); });
 })();
 
 // The camera looks at the box's centre from frame.view (base axes; three.js world is base

@@ -13,6 +13,11 @@ sends them over its websocket, then base64-encoded into the page, whose script h
 the viewer's ``handle_command_bytearray`` in order, as a websocket message would. The viewer's
 JavaScript bundle, shipped inside the installed ``meshcat`` package, is inlined too, so opening the
 file needs neither a server nor the network.
+
+A spatial arm (``arm.is_planar`` False) is drawn by :class:`pinflex.viz.spatial_replay.SpatialScene`
+instead: its URDF's own meshes, its flexible links as tubes along their deformed 3-D centrelines
+and a camera fitting the motion's 3-D hull; its commands are gzipped in the page, which the
+browser inflates (DecompressionStream). A planar arm's page is as it was.
 """
 
 from __future__ import annotations
@@ -107,8 +112,8 @@ def export_html(motion: object, path: str | os.PathLike, *, magnification: float
     light
         For a spatial arm (``arm.is_planar`` False), whose page draws its URDF's meshes
         (:mod:`pinflex.viz.spatial_replay`): the collision meshes instead of the visual ones,
-        a page of about 1 MB instead of 8 to 14 MB (the UR5, the Panda). No effect on a planar
-        arm, drawn with boxes and cylinders.
+        a page of about 1.1 MB instead of 3.5 MB (the UR5) or 6.1 MB (the Panda). No effect on
+        a planar arm, drawn with boxes and cylinders.
 
     Raises :class:`pinflex.InputError` for a motion it cannot read, bad options or a path it
     cannot write. The file holds meshcat's viewer (from the installed ``meshcat`` package) and
@@ -640,6 +645,11 @@ class _Scene:
     #: the page's script that frames the scene in the window (:data:`_BOOT`)
     boot = None
 
+    @staticmethod
+    def packed(commands: list[bytes]) -> str:
+        """The page's commands block: a JSON list of the packed commands, each base64."""
+        return json.dumps([base64.b64encode(c).decode("ascii") for c in commands])
+
     def legend(self) -> str:
         """The label's key to the colours."""
         return ("links grey, flexible link orange, payload red; tip trace yellow"
@@ -750,7 +760,7 @@ function pinflexFrame() {
 
 def _page(scene: _Scene) -> str:
     script, licences, release = _viewer_bundle()
-    encoded = [base64.b64encode(c).decode("ascii") for c in scene.commands()]
+    encoded = scene.packed(scene.commands())
     mag = scene.options.magnification
     deflection = "deflection to scale" if mag == 1.0 else f"deflection x{mag:g}"
     failed = "" if scene.motion.converged else ", not converged"
@@ -785,7 +795,7 @@ Its bundled libraries' licence notes:
 {script}
 </script>
 <script type="application/json" id="pinflex-scene">{manifest}</script>
-<script type="application/json" id="pinflex-commands">{json.dumps(encoded)}</script>
+<script type="application/json" id="pinflex-commands">{encoded}</script>
 <script>{scene.boot or _BOOT}</script>
 </body>
 </html>
