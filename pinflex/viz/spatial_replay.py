@@ -20,7 +20,8 @@
 - the elastic tip's trace (and the magnified tip's), the desired tip path and its marker;
 
 and frames a 3-D box: the meshes' bounding boxes, the tube and the lines over the whole motion.
-Every length is in metres in the arm's base frame.
+Every length is in metres in the arm's base frame. The page carries the scene gzipped
+(:meth:`SpatialScene.packed`): the meshes' text compresses about 3 times.
 """
 
 from __future__ import annotations
@@ -32,8 +33,8 @@ import numpy as np
 import pinocchio as pin
 from lxml import etree
 
-from ..errors import InputError, ModelError
-from ..model.arm import FlexibleArm
+from ..errors import ModelError
+from ..model.arm import FlexibleArm, FlexibleLink
 from ..model.spatial_beam import SpatialBeam
 from .visualisation import (
     _COLOURS,
@@ -45,14 +46,13 @@ from .visualisation import (
     _Options,
     _path_element,
     _quaternions,
-    _require_finite,
     _Scene,
     _states_at,
     _Track,
     _translated,
 )
 
-__all__ = ["SpatialScene", "geometry_model"]
+__all__ = ["SpatialScene", "geometry_model", "one_material_per_geometry"]
 
 #: From the box's centre towards the camera, in the base frame: in front (-y), to the right (+x)
 #: and above, the way a robot is usually shown (any direction but the vertical would do).
@@ -122,7 +122,7 @@ class SpatialScene(_Scene):
         self._meshes(geometry)
         self.tube_radius = {link.name: self._tube_radius(link, geometry)
                             for link in arm.flexible_links}
-        self.centrelines = [self._tube(f, link) for f, link in enumerate(arm.flexible_links)]
+        self.centrelines = [self._tube(link) for link in arm.flexible_links]
         self._traces()
         desired = self._desired(desired_path)
         self.desired_drawn = desired is not None
@@ -146,7 +146,7 @@ class SpatialScene(_Scene):
             poses[k] = [placement.homogeneous for placement in geometry_data.oMg]
         return joints, poses
 
-    def clamp_frames(self, link) -> np.ndarray:
+    def clamp_frames(self, link: FlexibleLink) -> np.ndarray:
         """The clamp frame of a flexible link in the base at every frame (m, 4, 4): its joint's
         placement times (R_c, the link frame's origin) (pinflex.model.loading)."""
         clamp = np.eye(4)
@@ -237,7 +237,7 @@ class SpatialScene(_Scene):
                             + poses[:, None, :3, 3]).reshape(-1, 3))
 
     # ------------------------------------------------------------------ the flexible links
-    def _tube_radius(self, link, geometry: pin.GeometryModel) -> float:
+    def _tube_radius(self, link: FlexibleLink, geometry: pin.GeometryModel) -> float:
         """The tube's radius (m): the link's own cylinder's if its URDF draws it as one (the
         Panda's tool), else its section's radius of gyration sqrt(rho I_p / rho A) if it twists
         (a thin tube's radius), else 2.5 % of its length."""
@@ -250,12 +250,12 @@ class SpatialScene(_Scene):
                              / beam.bending_y.mass_per_length)
         return 0.025 * beam.length
 
-    def _drawn_modes(self, link) -> np.ndarray:
+    def _drawn_modes(self, link: FlexibleLink) -> np.ndarray:
         """The link's modal coordinates as drawn (magnified) at every frame (m, n_link)."""
         nj = self.motion.arm.n_joints
         return self.options.magnification * self.q[:, nj:][:, link.modes]
 
-    def centreline(self, link, x: np.ndarray) -> np.ndarray:
+    def centreline(self, link: FlexibleLink, x: np.ndarray) -> np.ndarray:
         """The drawn centreline (m, len(x), 3) in the base at every frame at the points x (m):
         r = O_c + R_c (x, v, w) (module docstring), the deformation magnified."""
         beam, phi = link.beam, self._drawn_modes(link)
@@ -271,7 +271,7 @@ class SpatialScene(_Scene):
         frames = self.clamp_frames(link)
         return frames[:, None, :3, 3] + np.einsum("mij,msj->msi", frames[:, :3, :3], local)
 
-    def twist(self, link, x: np.ndarray) -> np.ndarray:
+    def twist(self, link: FlexibleLink, x: np.ndarray) -> np.ndarray:
         """The drawn twist chi(x)^T theta (m, len(x)) rad at the points x (m), 0 without
         torsion modes."""
         beam, phi = link.beam, self._drawn_modes(link)
@@ -279,8 +279,8 @@ class SpatialScene(_Scene):
             return np.zeros((len(phi), len(x)))
         return phi[:, beam.n_y + beam.n_z:] @ beam.torsion.mode_shapes(x)
 
-    def _tube(self, f: int, link) -> np.ndarray:
-        """Flexible link f as S cylinders, each from x_s to x_(s+1) = L (s + 1) / S on the drawn
+    def _tube(self, link: FlexibleLink) -> np.ndarray:
+        """A flexible link as S cylinders, each from x_s to x_(s+1) = L (s + 1) / S on the drawn
         centreline (stretched along its axis to the chord's length), turned by its chord and the
         twist at its middle. Returns the centreline's points (m, S + 1, 3)."""
         n_seg, length = self.options.segments, link.beam.length
@@ -520,15 +520,6 @@ def _mesh_object(geometry: dict, colour: int, matrix: np.ndarray, material: obje
             "materials": [lowered_material],
             "object": {"uuid": str(uuid4()), "type": "Mesh", "geometry": geometry["uuid"],
                        "material": lowered_material["uuid"], "matrix": _column_major(matrix)}}
-
-
-def check_desired_path(line: np.ndarray, dimension: int) -> np.ndarray:
-    """A desired path given to the export: (k, Z) tip positions (m), k >= 2."""
-    if line.ndim != 2 or line.shape[1] != dimension or len(line) < 2:
-        raise InputError(f"desired_path must have shape (k, {dimension}), k >= 2 tip positions "
-                         f"(m), got shape {line.shape}")
-    _require_finite(line, "desired_path")
-    return line
 
 
 #: The page's script for a spatial scene: the commands as in :data:`visualisation._BOOT`, then
