@@ -292,3 +292,29 @@ def test_the_ur5_motion_is_framed_clear_of_the_controls(ur5_opened, size):
     assert found["label"] <= points[:, 1].min() and points[:, 1].max() <= height
     spans = np.ptp(points, axis=0) / [found["panel"], height - found["label"]]
     assert spans.max() > 0.8, spans
+
+
+def test_the_light_ur5_page_renders_its_collision_meshes(browser, ur5_page, tmp_path):
+    """Last in this file: it leaves the browser on another page. The collision STLs carry zero
+    normals: drawn flat-shaded, they must still show lit (not black) on the canvas."""
+    from PIL import Image
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    motion = ur5_page[2]
+    path = pinflex.export_html(motion, tmp_path / "light.html", light=True)
+    _, manifest, _ = read_page(path)
+    browser.set_window_size(1280, 800)
+    browser.get_log("browser")                                  # drop the earlier pages' lines
+    browser.get(path.resolve().as_uri())
+    WebDriverWait(browser, 60).until(lambda b: b.execute_script(
+        "return typeof viewer === 'object' && viewer.animator.actions.length;")
+        == len(manifest["animated"]))
+    assert not [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+    meshes = browser.execute_script(MESHES, list(manifest["meshes"]))
+    assert all(found and found[0] == "Mesh" and found[1] > 0 and found[2]
+               for found in meshes.values()), meshes
+    browser.execute_script("viewer.animator.pause(); viewer.animator.seek(0.25); viewer.render();")
+    image = np.asarray(Image.open(io.BytesIO(browser.get_screenshot_as_png())).convert("RGB"))
+    r, g, b = (image[..., i].astype(int) for i in range(3))
+    grey = (abs(r - g) < 12) & (abs(g - b) < 12) & (r > 120)     # lit housings, not black
+    assert grey.sum() > 20000, grey.sum()      # black, they would leave ~7000 (the grid)
