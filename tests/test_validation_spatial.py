@@ -22,6 +22,7 @@ from pinflex.validation.spatial_replay import (
     CosineMotion,
     clamp_placement,
     clamp_trajectory,
+    replay_spatial,
     static_rest,
     tip_body,
     twist_row,
@@ -140,10 +141,11 @@ def test_euler_parameters_are_the_rotations_and_continuous(spatial_exudyn):
                                    atol=1e-14)
 
 
-def _cantilever(arm: pinflex.FlexibleArm, theta: np.ndarray) -> np.ndarray:
-    """The linear cantilever's tip deflections (e1, e2) at rest: the tip body's weight F and its
-    moment c x F about the tip, the line's weight q, in the clamp axes (x the beam):
-    w_1 = F_1 L^3/3EI + M_3 L^2/2EI + q_1 L^4/8EI, w_2 = F_2 L^3/3EI - M_2 L^2/2EI + q_2 L^4/8EI."""
+def _cantilever(arm: pinflex.FlexibleArm, theta: np.ndarray) -> tuple[np.ndarray, float]:
+    """The linear cantilever's tip deflections (e1, e2) and twist at rest: the tip body's weight
+    F and its moment c x F about the tip, the line's weight q, in the clamp axes (x the beam):
+    w_1 = F_1 L^3/3EI + M_3 L^2/2EI + q_1 L^4/8EI, w_2 = F_2 L^3/3EI - M_2 L^2/2EI + q_2 L^4/8EI,
+    twist M_1 L / GJ (the line's weight is on the axis)."""
     beam, body = arm.flexible_links[0].beam, tip_body(arm, theta)
     gravity = clamp_trajectory(arm, theta[None]).rotation[0].T @ arm.gravity
     force, moment = body.mass * gravity, body.mass * np.cross(body.center, gravity)
@@ -153,25 +155,28 @@ def _cantilever(arm: pinflex.FlexibleArm, theta: np.ndarray) -> np.ndarray:
                         (2, beam.bending_z.flexural_rigidity, -moment[1])):
         out.append((force[i] * length ** 3 / 3 + turn * length ** 2 / 2
                     + line[i] * length ** 4 / 8) / ei)
-    return np.array(out)
+    return np.array(out), moment[0] * length / beam.torsion.torsional_rigidity
 
 
 def test_the_static_rest_is_the_cantilever_s(ur5, spatial_exudyn):
     theta = _theta()
-    expected = _cantilever(ur5, theta)                 # (0.10, -0.02) mm
+    expected, twist = _cantilever(ur5, theta)         # (0.150, -0.009) mm, -0.20 mrad
     phi = static_rest(ur5, theta)
     size = np.linalg.norm(expected)
     # pinflex: its modes' static compliance (2 per plane: 1e-5) and the tilt of the lever c as
     # the tip turns (slope ~1e-3 rad over c/L ~ 0.1: 1e-4 of the deflection's size, in e1 or e2)
     np.testing.assert_allclose(ur5.deflection_matrix @ phi, expected, rtol=0, atol=3e-4 * size)
-    assert abs(twist_row(ur5) @ phi) > 0.0
-    # Exudyn: 32 linear elements (their error ~ (L/n)^2: 2e-4 here) and the shear compliance
-    # 3EI/(GA L^2) = 3e-4 it adds
+    # the twist turns the lever c about the axis, which changes c x F by twist * O(1): 3e-4
+    assert twist_row(ur5) @ phi == pytest.approx(twist, rel=5e-4)
+    # Exudyn: 32 linear elements (their error ~(L/n)^2: 2e-4 here), its shear compliance
+    # 3EI/(GA L^2) = 3e-5 and the stiffening of the forearm's 26 N tension (P L^2/EI = 9e-4,
+    # times ~0.3): 5e-4 in all
     held = CosineMotion(theta, np.zeros(6), 1.0)
     run = spatial_exudyn.run_exudyn_spatial(ur5, held, 2e-4, 32, 1e-4)
     np.testing.assert_allclose(run.deflection[0], expected, rtol=0, atol=1e-3 * size)
-    # and the twist the wrists' off-axis weight makes, pinflex's and Exudyn's
-    assert run.twist[0] == pytest.approx(twist_row(ur5) @ phi, rel=1e-3)
+    # its twist is pinflex's (the lever's turn in both): linear elements are exact under a
+    # constant torque, the rest is second order (slope * c / L ~ 1e-4)
+    assert run.twist[0] == pytest.approx(twist_row(ur5) @ phi, rel=1e-4)
 
 
 def test_a_planar_arm_is_refused(paper_arm):
@@ -181,7 +186,10 @@ def test_a_planar_arm_is_refused(paper_arm):
 
 @pytest.mark.slow
 def test_the_ur5_replay_agrees_with_exudyn_within_one_percent_of_the_peak(ur5, spatial_exudyn):
-    exudyn = spatial_exudyn.run_exudyn_spatial(ur5, UR5_MOTION, UR5_END, 32, 1e-4)
-    found = agreement(pinflex.validation.spatial_replay.replay_spatial(ur5, UR5_MOTION, exudyn.t),
-                      exudyn)
+    # 64 elements at 5e-5 s: 0.1 % of the peak from Exudyn's converged beam (the study's
+    # Richardson extrapolation); coarser runs err by up to 0.6 %, too near the 1 % asserted
+    exudyn = spatial_exudyn.run_exudyn_spatial(ur5, UR5_MOTION, UR5_END, 64, 5e-5)
+    found = agreement(replay_spatial(ur5, UR5_MOTION, exudyn.t), exudyn)
     assert found.worst < 0.01, found
+    # and the modes matter: one per plane misses the wrists' rocking (8 %)
+    assert agreement(replay_spatial(ur5_arm(1), UR5_MOTION, exudyn.t), exudyn).worst > 0.01

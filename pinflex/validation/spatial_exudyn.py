@@ -45,7 +45,8 @@ L = 0.392 m, a 3.69 kg tip body; figures of the study in :mod:`.spatial_study`):
   component along the tilted forearm, 26 N, and the motion's centrifugal share) stiffens it:
   the first mode rises by 1.7e-4 at the rest pose (Exudyn's eigenvalues with and without the
   static prestress). pinflex's spatial beam has no geometric stiffening yet. Undamped, that is a
-  phase drift: 2 pi df t of the residual vibration, ~0.2 % of the peak per 0.1 s here.
+  phase drift, 2 pi df t of the residual vibration: the difference grows from 0.23 % of the
+  peak in the first 0.25 s to 0.83 % at 1 s, and falls to 0.18 % with gravity off.
 - *Shear.* Exudyn's beam shears, with the compliance 3 EI / (GA L^2) = 3e-5 of the bending one
   at SHEAR_SLENDERNESS = 300 (the second mode, the wrists rocking, 6e-5 lower than in the
   Euler-Bernoulli limit; at GA = 1e4 EI/L^2 it was 5e-4, a 0.5 % drift over the run). The
@@ -61,9 +62,10 @@ L = 0.392 m, a 3.69 kg tip body; figures of the study in :mod:`.spatial_study`):
   m (slope ~1.5e-3), 3e-4 of the peak.
 - *Damping.* None in the study (``damping_ratio=0``): pinflex damps each mode by zeta, Exudyn's
   section by stiffness-proportional damping, which matches zeta on one mode only.
-- *Discretisation.* Exudyn's linear elements converge as (L/n)^2 (0.5 % of the peak at 32
-  against 64 elements), generalized-alpha as h^2 (0.3 % at 1e-4 s against 5e-5 s); its Newton
-  stops at a residual of 1e-4 m_t g_0 (3.6 mN, 2e-8 m of deflection).
+- *Discretisation.* Exudyn's linear elements converge as (L/n)^2 (0.57 % of the peak at 32
+  against 64 elements), generalized-alpha as h^2 (0.33 % at 1e-4 s against 5e-5 s): 64
+  elements at 5e-5 s are 0.1 % from the Richardson extrapolation of both. Its Newton stops at a
+  residual of 1e-4 m_t g_0 (3.6 mN, 2e-8 m of deflection).
 """
 
 from __future__ import annotations

@@ -7,6 +7,29 @@ wrists' centre of mass, off the axis, couples the three. :func:`agreement` is th
 difference over the run as a fraction of the peak. ``python -m pinflex.validation.spatial_study``
 prints the study: pinflex with 1, 2, 3 modes per plane against the finest Exudyn run, and
 Exudyn's own convergence in elements and in step.
+
+What it printed (2026-12-22, undamped, gravity on; % of the peak: |d| 0.382 mm, e1 0.191 mm,
+e2 0.363 mm, twist 0.882 mrad; against 64 elements at 5e-5 s):
+
+====================  ======  ======  ======  ======  ========
+run                     |d|      e1      e2   twist   wall (s)
+====================  ======  ======  ======  ======  ========
+pinflex, 1 mode        8.48    7.51    8.11    2.19       3
+pinflex, 2 modes       0.71    0.31    0.74    0.33      11
+pinflex, 3 modes       0.71    0.31    0.74    0.33     100
+exudyn 8 el.          10.89    2.85   11.43    1.35       5
+exudyn 16 el.          3.04    0.96    3.18    0.34       8
+exudyn 32 el.          0.55    0.20    0.57    0.07      16
+exudyn 4e-4 s          4.25    3.33    4.45    2.63       5
+exudyn 2e-4 s          1.43    0.91    1.51    0.66       9
+exudyn 1e-4 s          0.31    0.18    0.33    0.13      17
+====================  ======  ======  ======  ======  ========
+
+(the 64-element reference: 32 s.) Against the Richardson extrapolation of the elements and the
+step, pinflex's 2 modes are 0.80 % (e1 0.32, e2 0.83, twist 0.35); with gravity off 0.18 %: the
+rest is the geometric stiffening that the tilted forearm's axial load gives Exudyn's beam and
+pinflex's spatial beam does not have (:mod:`.spatial_exudyn`). The third mode per plane is the
+tube between the clamp and the wrists' 0.24-0.48 kg m^2, at 2.5 kHz: it changes nothing.
 """
 
 from __future__ import annotations
