@@ -179,9 +179,12 @@ def test_the_static_rest_is_the_cantilever_s(ur5, spatial_exudyn):
     assert run.twist[0] == pytest.approx(twist_row(ur5) @ phi, rel=1e-4)
 
 
-def test_a_planar_arm_is_refused(paper_arm):
+def test_a_planar_arm_and_a_damped_one_are_refused(paper_arm, spatial_exudyn):
     with pytest.raises(InputError, match="flexible link"):
         clamp_trajectory(paper_arm, np.zeros((1, paper_arm.n_joints)))
+    damped = robot_arm("ur5_flexible_forearm")         # the file's damping_ratio, 0.01
+    with pytest.raises(InputError, match="damping_ratio"):
+        spatial_exudyn.run_exudyn_spatial(damped, UR5_MOTION, 1e-3, 4, 1e-4)
 
 
 @pytest.mark.slow

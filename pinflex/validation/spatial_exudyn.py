@@ -24,9 +24,10 @@ and its penalty parameters, which pinflex's beam has nothing to match.
   wrists at their held angles) is one ``ObjectRigidBody`` on the last node: its mass, centre of
   mass and inertia about the node in the node's (clamp) axes.
 - **Gravity** acts on every element and on the tip body.
-- **Damping.** pinflex's modal ratio zeta becomes Exudyn's sectional damping matrix
-  (2 zeta / omega_1) times the stiffness matrix (stiffness-proportional: the first bending
-  mode's ratio, more on the higher ones); 0 for an undamped arm.
+- **Damping.** None: an arm with damping is refused. pinflex damps each mode by its ratio
+  zeta; Exudyn's section offers stiffness-proportional damping only, which matches zeta on one
+  mode and damps the wrists' rocking (89-101 Hz) four times more, so the two damped models
+  would differ by the damping law rather than by the beam.
 
 The run starts from Exudyn's own static equilibrium at the motion's start and integrates
 with generalized-alpha (spectral radius :data:`SPECTRAL_RADIUS`) at a fixed step. The tip
@@ -60,8 +61,8 @@ L = 0.392 m, a 3.69 kg tip body; figures of the study in :mod:`.spatial_study`):
   tip's mass and rotary inertia (a basis: the coupled frequencies agree to 3e-5 with 2 modes).
   Second order, the slopes' order in pinflex's tip chain and the lever's tilt: slope^2 c ~ 1e-7
   m (slope ~1.5e-3), 3e-4 of the peak.
-- *Damping.* None in the study (``damping_ratio=0``): pinflex damps each mode by zeta, Exudyn's
-  section by stiffness-proportional damping, which matches zeta on one mode only.
+- *Damping.* None on either side (``damping_ratio=0``), and none but generalized-alpha's own:
+  its numerical damping ratio is of order (omega h)^3, 3e-5 for the 100 Hz modes at 5e-5 s.
 - *Discretisation.* Exudyn's linear elements converge as (L/n)^2 (0.57 % of the peak at 32
   against 64 elements), generalized-alpha as h^2 (0.33 % at 1e-4 s against 5e-5 s): 64
   elements at 5e-5 s are 0.1 % from the Richardson extrapolation of both. Its Newton stops at a
@@ -127,8 +128,12 @@ def euler_parameters(rotation: np.ndarray) -> np.ndarray:
 
 def beam_section(exu, arm: FlexibleArm):
     """Exudyn's ``BeamSection`` of the arm's beam (module docstring): stiffness, inertia per
-    length, mass per length and the stiffness-proportional damping."""
+    length and mass per length, no damping (an arm with damping is an InputError)."""
     beam = _spatial_link(arm).beam
+    if beam.damping_ratio != 0.0 or beam.torsion.damping_ratio != 0.0:
+        raise InputError(f"the 3-D replay compares undamped beams (their damping laws differ), "
+                         f"and this arm's damping_ratio is {beam.damping_ratio!r}: load it with "
+                         f"damping_ratio=0")
     length = beam.length
     ei_1, ei_2 = beam.bending_y.flexural_rigidity, beam.bending_z.flexural_rigidity
     axial = AXIAL_SLENDERNESS ** 2 * ei_1 / length ** 2
@@ -139,8 +144,6 @@ def beam_section(exu, arm: FlexibleArm):
     section.stiffnessMatrix = stiffness
     section.massPerLength = beam.bending_y.mass_per_length
     section.inertia = np.diag([polar, polar / 2.0, polar / 2.0])
-    first = min(beam.bending_y.natural_frequencies[0], beam.bending_z.natural_frequencies[0])
-    section.dampingMatrix = 2.0 * beam.damping_ratio / float(first) * stiffness
     return section
 
 
