@@ -50,7 +50,7 @@ L = 0.392 m, a 3.69 kg tip body; figures of the study in :mod:`.spatial_study`):
   peak in the first 0.25 s to 0.83 % at 1 s, and falls to 0.18 % with gravity off.
 - *Shear.* Exudyn's beam shears, with the compliance 3 EI / (GA L^2) = 3e-5 of the bending one
   at SHEAR_SLENDERNESS = 300 (the second mode, the wrists rocking, 6e-5 lower than in the
-  Euler-Bernoulli limit; at GA = 1e4 EI/L^2 it was 5e-4, a 0.5 % drift over the run). The
+  Euler-Bernoulli limit; at GA = 1e4 EI/L^2 it was 5e-4, 0.7 % of the peak over the run). The
   real tube's shear (kappa G A = 3.2e6 N) would be 2.7 %: kept out on purpose.
 - *Section rotary inertia.* Exudyn's section turns with rho I_p / 2 per bending plane
   (2.7e-5 kg m^2 over the tube against the wrists' 0.24-0.48 kg m^2 about the same axes): its
