@@ -126,12 +126,12 @@ def test_paths_survive_their_plain_description(path):
 @pytest.mark.parametrize("make, match", [
     (lambda: CircularArc((0, 0), -1.0, 0.0, 1.0, 1.0), "radius must be a positive"),
     (lambda: CircularArc((0, 0), 1.0, 0.0, 0.0, 1.0), "does not move"),
-    (lambda: CircularArc((0, 0, 0), 1.0, 0.0, 1.0, 1.0), "centre must be two finite numbers"),
+    (lambda: CircularArc((0, 0, 0, 0), 1.0, 0.0, 1.0, 1.0), "centre must be two numbers"),
     (lambda: CircularArc((0, 0), 1.0, 0.0, 1.0, 0.0), "duration must be a positive"),
     (lambda: CircularArc.through((0, 0), (0, 0), (1, 0), 1.0), "coincides with its centre"),
     (lambda: SampledPath(np.arange(5.0), np.zeros((5, 2))), "at least 6 samples"),
     (lambda: SampledPath(np.arange(1.0, 7.0), np.zeros((6, 2))), "start at 0"),
-    (lambda: SampledPath(np.arange(6.0), np.zeros((6, 3))), r"points \(k, 2\)"),
+    (lambda: SampledPath(np.arange(6.0), np.zeros((6, 4))), r"points \(k, 2\)"),
     (lambda: SampledPath(np.arange(6.0), np.full((6, 2), np.nan)), "non-finite"),
     (lambda: path_from_dict({"kind": "spiral"}), "unknown path kind 'spiral'"),
 ])

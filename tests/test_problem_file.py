@@ -408,8 +408,8 @@ def test_samples_duration_must_be_the_last_time(tmp_path: Path) -> None:
     (("w_e = 3.0", "w_v = 3.0"), "unknown key 'w_v' in [weights] (allowed: w_phi, w_tau, w_e)"),
     (("w_e = 3.0\n", ""), "missing key 'weights.w_e'"),
     (("radius = 0.1", "radius = 0.1\ncenter = [1, 0]"),
-     "unknown key 'center' in [path] (allowed: centre, radius, start_angle, end_angle, start, end, "
-     "clockwise, paper, samples)"),
+     "unknown key 'center' in [path] (allowed: centre, radius, start_angle, end_angle, normal, start, "
+     "end, clockwise, paper, samples)"),
     (("radius = 0.1", "radius = 0.1\npaper = true"),
      "[path] mixes an arc (radius, end_angle) and the paper's path (paper): [path] needs exactly "
      "one of: an arc (centre, radius, start_angle, end_angle), an arc through points (centre, "
@@ -421,7 +421,7 @@ def test_samples_duration_must_be_the_last_time(tmp_path: Path) -> None:
      "'path.centre' does not belong to the paper's path (which takes paper, start_angle)"),
     ((ARC, "centre = [1.3, 0.0]\nstart = [1.4, 0.0]\nend = [1.3, 0.1]\nstart_angle = 0.1\n"),
      "'path.start_angle' does not belong to an arc through points (which takes centre, start, "
-     "end, clockwise)"),
+     "end, clockwise, normal)"),
     (("end_angle = 1.5\n", ""), "missing key 'path.end_angle'"),
     ((ARC, "centre = [1.3, 0.0]\nend = [1.3, 0.1]\n"), "missing key 'path.start'"),
     ((ARC, "paper = false\n"),

@@ -100,6 +100,7 @@ class SpringArm:
     -(1 + phi^2), no root), as a chain with a joint on the deformed tip has them."""
 
     n_joints, n_modes, nq, nx = 1, 1, 2, 4
+    is_planar = True
     gravity = np.array([0.0, -9.81, 0.0])
     deflection_matrix = np.ones((1, 1))
 

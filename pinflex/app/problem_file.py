@@ -62,6 +62,9 @@ and end the path's own::
     # end = [1.27, 0.1]              #   optional clockwise = false
     # samples = "path.csv"           # samples: a CSV file (relative to this one) with a header
                                      #   line t,x,y and rows of s, m, m from t = 0 (SampledPath)
+                                     # a spatial arm (the UR5, the Panda): points [x, y, z], an
+                                     #   arc's normal = [nx, ny, nz] (needed with radius and
+                                     #   angles, optional through points), samples t,x,y,z
 
     [arm]                            # as for point to point
     model = "paper_arm"
@@ -299,14 +302,19 @@ def _arm(reader: _Reader, document: dict) -> FlexibleArm:
                                  geometric_stiffening=stiffening)
 
 
-def _end(reader: _Reader, document: dict, key: str, n_joints: int) -> Tip | Joints:
+def _point_text(size: int) -> str:
+    return "[x, y]" if size == 2 else "[x, y, z]"
+
+
+def _end(reader: _Reader, document: dict, key: str, arm: FlexibleArm) -> Tip | Joints:
     end = reader.table(document, key)
     reader.keys(end, _END_KEYS, key)
+    n_joints, size = arm.n_joints, arm.task_dimension
     if len(end) != 1:
-        raise InputError(f"{reader.source}: '{key}' needs exactly one of 'tip' = [x, y] (m) or "
-                         f"'joints' = [{n_joints} angles] (rad)")
+        raise InputError(f"{reader.source}: '{key}' needs exactly one of 'tip' = "
+                         f"{_point_text(size)} (m) or 'joints' = [{n_joints} angles] (rad)")
     if "tip" in end:
-        return Tip(*reader.numbers(end, "tip", key, size=2, what=" [x, y] (m)"))
+        return Tip(*reader.numbers(end, "tip", key, size=size, what=f" {_point_text(size)} (m)"))
     return Joints(*reader.numbers(end, "joints", key, size=n_joints, what=" (rad, one per joint)"))
 
 
@@ -333,8 +341,8 @@ def _point_to_point(reader: _Reader, document: dict) -> PointToPoint:
                 required=("arm", "start", "goal", "duration", "weights"),
                 hints={"path": "a path problem needs kind = \"path\""})
     arm = _arm(reader, document)
-    start = _end(reader, document, "start", arm.n_joints)
-    goal = _end(reader, document, "goal", arm.n_joints)
+    start = _end(reader, document, "start", arm)
+    goal = _end(reader, document, "goal", arm)
     duration = reader.number(document, "duration", unit=" (s)")
     table = reader.table(document, "weights")
     reader.keys(table, _WEIGHT_KEYS, "weights", required=_WEIGHT_KEYS)
@@ -379,8 +387,9 @@ _ONE_FORMULATION = {
 
 # The forms of [path]: (name, keys it needs, optional keys, keys that only it has)
 _PATH_FORMS = (
-    ("an arc", ("centre", "radius", "start_angle", "end_angle"), (), ("radius", "end_angle")),
-    ("an arc through points", ("centre", "start", "end"), ("clockwise",),
+    ("an arc", ("centre", "radius", "start_angle", "end_angle"), ("normal",),
+     ("radius", "end_angle")),
+    ("an arc through points", ("centre", "start", "end"), ("clockwise", "normal"),
      ("start", "end", "clockwise")),
     ("the paper's path", ("paper",), ("start_angle",), ("paper",)),
     ("samples", ("samples",), (), ("samples",)),
@@ -408,8 +417,8 @@ def _path_problem(reader: _Reader, document: dict) -> PathTracking:
     table = reader.table(document, "weights")
     reader.keys(table, _PATH_WEIGHT_KEYS, "weights", required=_PATH_WEIGHT_KEYS)
     weights = PathWeights(*(reader.number(table, name, "weights") for name in _PATH_WEIGHT_KEYS))
-    path = _path(reader, document, formulation)
     arm = _arm(reader, document)
+    path = _path(reader, document, formulation, arm.task_dimension)
     goal_angles = _goal_angles(reader, document, arm.n_joints)
     joint_limits = reader.joint_limits(document, arm.n_joints)
     measure = _deflection_measure(reader, document)
@@ -430,8 +439,9 @@ def _path_problem(reader: _Reader, document: dict) -> PathTracking:
                          "formulation = \"elastic\"") from None
 
 
-def _path(reader: _Reader, document: dict, formulation: str) -> TipPath:
-    """The desired tip path of [path] (and the top-level duration)."""
+def _path(reader: _Reader, document: dict, formulation: str, size: int = 2) -> TipPath:
+    """The desired tip path of [path] (and the top-level duration), its points of ``size``
+    (the arm's task dimension) coordinates."""
     table = reader.table(document, "path")
     reader.keys(table, _PATH_TABLE_KEYS, "path")
     forms = [form for form in _PATH_FORMS if any(key in table for key in form[3])]
@@ -448,7 +458,7 @@ def _path(reader: _Reader, document: dict, formulation: str) -> TipPath:
                              f"takes {', '.join(needed + optional)})")
     reader.keys(table, needed + optional, "path", required=needed)
     if name == "samples":
-        return _sampled_path(reader, document, reader.file(table, "samples", "path"))
+        return _sampled_path(reader, document, reader.file(table, "samples", "path"), size)
     if "duration" not in document:
         raise InputError(f"{reader.source}: missing key 'duration'")
     duration = reader.number(document, "duration", unit=" (s)")
@@ -461,23 +471,31 @@ def _path(reader: _Reader, document: dict, formulation: str) -> TipPath:
             start = (reader.number(table, "start_angle", "path", " (rad)")
                      if "start_angle" in table else default)
             return paper_path(duration, start_angle=start)
-        point = {key: reader.numbers(table, key, "path", size=2, what=" [x, y] (m)")
+        point = {key: reader.numbers(table, key, "path", size=size,
+                                     what=f" {_point_text(size)} (m)")
                  for key in ("centre", "start", "end") if key in table}
+        normal = (reader.numbers(table, "normal", "path", size=3, what=" [nx, ny, nz]")
+                  if "normal" in table else None)
         if name == "an arc":
             return CircularArc(point["centre"], reader.number(table, "radius", "path", " (m)"),
                                reader.number(table, "start_angle", "path", " (rad)"),
-                               reader.number(table, "end_angle", "path", " (rad)"), duration)
+                               reader.number(table, "end_angle", "path", " (rad)"), duration,
+                               normal=normal)
         clockwise = reader.boolean(table, "clockwise", "path") if "clockwise" in table else False
         return CircularArc.through(point["centre"], point["start"], point["end"], duration,
-                                   clockwise=clockwise)
+                                   clockwise=clockwise, normal=normal)
     except InputError as exc:
         if str(exc).startswith(f"{reader.source}:"):
             raise
         raise InputError(f"{reader.source}: [path]: {exc}") from None
 
 
-def _sampled_path(reader: _Reader, document: dict, csv: Path) -> SampledPath:
-    """The samples of a CSV file (header t,x,y; rows s, m, m) and the duration they fix."""
+def _sampled_path(reader: _Reader, document: dict, csv: Path, size: int = 2) -> SampledPath:
+    """The samples of a CSV file (header t,x,y; rows s, m, m; with a z column for a spatial
+    arm, ``size`` 3) and the duration they fix."""
+    columns = ["t", "x", "y", "z"][:size + 1]
+    header_text, units = ",".join(columns), ", ".join(["s"] + ["m"] * size)
+    count = "three" if size == 2 else "four"
     where = f"{reader.source}: path samples {csv}"
     if not csv.is_file():
         raise InputError(f"{where}: {'not found' if not csv.exists() else 'not a file'}")
@@ -490,22 +508,23 @@ def _sampled_path(reader: _Reader, document: dict, csv: Path) -> SampledPath:
     rows = [(number, line.strip()) for number, line in enumerate(text.splitlines(), 1)
             if line.strip() and not line.lstrip().startswith("#")]
     if not rows:
-        raise InputError(f"{where}: empty (expected a header line t,x,y and rows of numbers)")
+        raise InputError(f"{where}: empty (expected a header line {header_text} and rows of "
+                         "numbers)")
     number, header = rows[0]
-    if [field.strip().lower() for field in header.split(",")] != ["t", "x", "y"]:
-        raise InputError(f"{where}, line {number}: the header must name the columns t,x,y "
-                         f"(s, m, m), got {header!r}")
+    if [field.strip().lower() for field in header.split(",")] != columns:
+        raise InputError(f"{where}, line {number}: the header must name the columns "
+                         f"{header_text} ({units}), got {header!r}")
     values = []
     for number, line in rows[1:]:
         try:
             row = [float(field) for field in line.split(",")]
         except ValueError:
             row = []
-        if len(row) != 3 or not all(math.isfinite(v) for v in row):
-            raise InputError(f"{where}, line {number}: expected three numbers t, x, y (s, m, m), "
-                             f"got {line!r}")
+        if len(row) != size + 1 or not all(math.isfinite(v) for v in row):
+            raise InputError(f"{where}, line {number}: expected {count} numbers "
+                             f"{', '.join(columns)} ({units}), got {line!r}")
         values.append(row)
-    samples = np.array(values).reshape(-1, 3)
+    samples = np.array(values).reshape(-1, size + 1)
     try:
         path = SampledPath(samples[:, 0], samples[:, 1:])
     except InputError as exc:

@@ -126,7 +126,7 @@ def _measure(description: dict) -> dict:
 
 def _end_to_dict(target: Tip | Joints) -> dict:
     if isinstance(target, Tip):
-        return {"tip": [target.x, target.y]}
+        return {"tip": [target.x, target.y] + ([] if target.z is None else [target.z])}
     return {"joints": list(target.angles)}
 
 

@@ -28,14 +28,15 @@ from .jerk import JointJerk
 from .kinematics import inverse_kinematics
 from .path_constrained import PathConstrained
 from .path_tracking import PathTracking
-from .paths import CircularArc, FunctionPath, SampledPath, TipPath
+from .paths import CircularArc, FunctionPath, Line, SampledPath, TipPath
 from .point_to_point import PointToPoint
 from .problem import Problem
 from .weights import PathWeights, Weights
 
 __all__ = [
     "CircularArc", "Constraints", "CostSum", "CostTerm", "End", "Evaluation", "FunctionPath",
-    "JointEnd", "JointJerk", "JointLimit", "JointSpeed", "Joints", "PathConstrained", "PathEnd",
+    "JointEnd", "JointJerk", "JointLimit", "JointSpeed", "Joints", "Line", "PathConstrained",
+    "PathEnd",
     "PathTracking",
     "PathWeights", "PointToPoint", "Pose", "Problem", "RigidTipOnPath", "SampledPath",
     "SpeedLimit", "TermDerivatives", "Tip", "TipDeflection", "TipEnd", "TipPath", "TipTracking",

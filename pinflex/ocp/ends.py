@@ -9,7 +9,8 @@ principle follow from which coordinates that leaves free (Bryson and Ho, *Applie
 Control*, section 2.7):
 
 - :class:`JointEnd`: theta fixed. 2n conditions, no multiplier.
-- :class:`TipEnd`: the rigid tip fixed, sigma(theta) = p (Z = 2 conditions) with the joint angles
+- :class:`TipEnd`: the rigid tip fixed, sigma(theta) = p (Z conditions: Z = 2 on a planar arm,
+  3 on a spatial one, ``arm.task_dimension``) with the joint angles
   free on the self-motion manifold. The end state moves on the manifold
   {x = (theta, phi_s(theta), 0, 0) : sigma(theta) = p}, whose tangents are (dtheta, S dtheta, 0,
   0) with zeta dtheta = 0, S = d phi_s / d theta; lambda^T dx = 0 on them puts the costate of
@@ -40,27 +41,44 @@ import numpy as np
 from ..errors import InputError
 from ..model.arm import ArmData, FlexibleArm
 from ..model.checks import number
-from .kinematics import inverse_kinematics
-from .statics import StaticRest, in_plane_gravity, static_rest
+from .kinematics import default_reference, inverse_kinematics
+from .statics import StaticRest, gravity_loads_beam, static_rest
 
 __all__ = ["End", "JointEnd", "Joints", "PathEnd", "Pose", "Tip", "TipEnd", "resolve_end"]
 
 
 @dataclass(frozen=True)
 class Tip:
-    """An end given by the rigid tip's position sigma(theta) in the base XY plane (m)."""
+    """An end given by the rigid tip's position sigma(theta) (m): (x, y) in the base XY plane
+    for a planar arm, (x, y, z) in the base frame for a spatial one (z None for a planar arm:
+    its tip functions have no z to hold, and a height would be a second, unchecked claim)."""
 
     x: float
     y: float
+    z: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("x", "y"):
+        for name in ("x", "y", "z"):
+            if name == "z" and self.z is None:
+                continue
             object.__setattr__(self, name, number(getattr(self, name), f"Tip {name}",
                                                   "a finite number (m)"))
 
     @property
     def position(self) -> np.ndarray:
-        return np.array([self.x, self.y], dtype=float)
+        """(Z,) m: (x, y), or (x, y, z) where z is given."""
+        values = [self.x, self.y] if self.z is None else [self.x, self.y, self.z]
+        return np.array(values, dtype=float)
+
+    def for_arm(self, arm: FlexibleArm, name: str) -> np.ndarray:
+        """The position (Z,) m on ``arm``: a planar arm refuses z, a spatial one requires it."""
+        if arm.is_planar and self.z is not None:
+            raise InputError(f"{name} Tip z = {self.z!r}: a planar arm's tip moves in its base "
+                             "XY plane; give Tip(x, y)")
+        if not arm.is_planar and self.z is None:
+            raise InputError(f"{name} Tip z is missing: a spatial arm's tip needs "
+                             "Tip(x, y, z) (m)")
+        return self.position
 
 
 @dataclass(frozen=True)
@@ -97,7 +115,7 @@ def _read_only(end: End, *names: str) -> None:
 
 class End(ABC):
     """An end of the motion, at rest. ``theta`` (N,) rad: the joint angles, fixed or (where
-    they are free) the initial guess's; ``position`` (2,) m: the rigid tip there;
+    they are free) the initial guess's; ``position`` (Z,) m: the rigid tip there;
     ``target``: what the user asked for (:class:`Tip` or :class:`Joints`)."""
 
     theta: np.ndarray
@@ -118,7 +136,7 @@ class End(ABC):
 
     @property
     def tip_target(self) -> np.ndarray | None:
-        """The rigid tip position (2,) m the end fixes as sigma(theta) = p, or None."""
+        """The rigid tip position (Z,) m the end fixes as sigma(theta) = p, or None."""
         return None
 
     def resting_rates(self, n_joints: int) -> np.ndarray:
@@ -127,11 +145,11 @@ class End(ABC):
 
     def rest_deflection(self, arm: FlexibleArm, data: ArmData) -> np.ndarray | None:
         """The modal coordinates (M,) m that the end fixes as plain values: phi_s at the fixed
-        joint angles, or 0 where gravity leaves the beam straight in every pose; None where
+        joint angles, or 0 where gravity leaves the beams straight in every pose; None where
         phi = phi_s(theta) moves with free joint angles (a transcription then needs rows)."""
         if self.fixed_theta is not None:
             return static_rest(arm, self.fixed_theta, data).phi[0]
-        return None if in_plane_gravity(arm) else np.zeros(arm.n_modes)
+        return None if gravity_loads_beam(arm) else np.zeros(arm.n_modes)
 
     def angle_costate(self, arm: FlexibleArm, data: ArmData, x: np.ndarray,
                       costate: np.ndarray) -> np.ndarray:
@@ -195,17 +213,21 @@ class JointEnd(End):
 class TipEnd(End):
     """sigma(theta) = p at rest, theta free on the self-motion manifold:
     lambda_theta + S^T lambda_phi = zeta^T nu (paper Eq. 25-27 with the static deflection's
-    slope S = d phi_s / d theta)."""
+    slope S = d phi_s / d theta), nu the Z = ``position.size`` multipliers."""
 
     theta: np.ndarray
     position: np.ndarray
     target: Tip | Joints
-    n_multipliers = 2
     angles_free = True
     note = "tip position; joint angles free (transversality)"
 
     def __post_init__(self) -> None:
         _read_only(self, "theta", "position")
+
+    @property
+    def n_multipliers(self) -> int:
+        """Z: one multiplier per coordinate of the tip held."""
+        return int(self.position.size)
 
     @property
     def tip_target(self) -> np.ndarray:
@@ -245,13 +267,14 @@ class PathEnd(End):
     @classmethod
     def at(cls, arm: FlexibleArm, target: Tip, reference: np.ndarray) -> PathEnd:
         """The path's end ``target`` with the inverse kinematics nearest ``reference`` as the
-        guess, and as free joints the r whose removal leaves the best conditioned columns of
-        zeta there."""
+        guess, and as free joints the r = N - Z whose removal leaves the best conditioned
+        columns of zeta there."""
         end = resolve_end(arm, target, "goal", reference)
         zeta = arm.tip_jacobian(end.theta, arm.create_data())
         nj = arm.n_joints
-        free = max(itertools.combinations(range(nj), nj - 2), key=lambda joints: np.linalg.svd(
-            np.delete(zeta, joints, axis=1), compute_uv=False)[-1])
+        free = max(itertools.combinations(range(nj), nj - arm.task_dimension),
+                   key=lambda joints: np.linalg.svd(np.delete(zeta, joints, axis=1),
+                                                    compute_uv=False)[-1])
         return cls(end.theta, end.position, target, np.array(free))
 
     def toward(self, arm: FlexibleArm, reference: np.ndarray) -> End:
@@ -278,23 +301,45 @@ def _angle_costate(rest: StaticRest, costate: np.ndarray, nj: int, nq: int) -> n
     return costate[:nj] + rest.slope[0].T @ costate[nj:nq]
 
 
-def resolve_end(arm: FlexibleArm, target: Tip | Joints, name: str, reference: np.ndarray) -> End:
+def resolve_end(arm: FlexibleArm, target: Tip | Joints, name: str,
+                reference: np.ndarray | None = None) -> End:
     """The end that ``target`` stands for on ``arm``; ``reference`` (N,) picks the inverse
-    kinematics of a tip target (the solution nearest it).
+    kinematics of a tip target (the solution nearest it; by default the mid-range pose of
+    :func:`~pinflex.ocp.kinematics.default_reference`).
 
     A tip position at a singular pose has a single inverse kinematics, and there the joint
-    angles are not free at all: the stretched arm (theta = (atan2(y, x), 0, ..., 0)) and any
-    other pose where zeta loses rank are fixed in joint space, as is a tip end of an arm with no
-    redundancy (N = Z)."""
+    angles are not free at all: the stretched planar arm (theta = (atan2(y, x), 0, ..., 0))
+    and any other pose where zeta loses rank are fixed in joint space, as is a tip end of an arm
+    with no redundancy (N = Z). The reach test and the stretched pose are planar: a spatial
+    arm's reach is its inverse kinematics within the joint limits."""
     data = arm.create_data()      # buffers of this call's own: ends are resolved in any thread
     if isinstance(target, Joints):
         theta = arm._vector(np.array(target.angles), arm.n_joints, f"{name} joint angles")
         return JointEnd(theta, arm.rigid_tip(theta, data), target)
     if not isinstance(target, Tip):
         raise InputError(f"{name} must be a pinflex.Tip or pinflex.Joints, got {target!r}")
-    position = target.position
-    if not np.all(np.isfinite(position)):
-        raise InputError(f"{name} tip position must be finite, got {tuple(position.tolist())}")
+    position = target.for_arm(arm, name)
+    if reference is None:
+        reference = default_reference(arm)
+    if arm.is_planar:
+        stretched = _stretched(arm, position, target, name, data)
+        if stretched is not None:
+            return stretched
+    theta = inverse_kinematics(arm, position, reference)
+    if theta is None:
+        raise InputError(f"{name} tip position {tuple(position.tolist())} is not reachable by the "
+                         "arm's inverse kinematics within its joint limits")
+    if np.linalg.svd(arm.tip_jacobian(theta, data), compute_uv=False)[-1] < 1e-8:
+        return JointEnd(theta, position, target, Pose.SINGULAR)
+    if arm.n_joints == arm.task_dimension:
+        return JointEnd(theta, position, target, Pose.NOT_REDUNDANT)
+    return TipEnd(theta, position, target)
+
+
+def _stretched(arm: FlexibleArm, position: np.ndarray, target: Tip, name: str,
+               data: ArmData) -> JointEnd | None:
+    """A planar arm's reach test (its stretched length, theta = 0) and its stretched end, or
+    None for a tip inside the reach."""
     reach = float(np.linalg.norm(arm.rigid_tip(np.zeros(arm.n_joints), data)))
     distance = float(np.linalg.norm(position))
     if distance > reach * (1.0 + 1e-12):
@@ -304,12 +349,4 @@ def resolve_end(arm: FlexibleArm, target: Tip | Joints, name: str, reference: np
         theta = np.zeros(arm.n_joints)
         theta[0] = np.arctan2(position[1], position[0])
         return JointEnd(theta, position, target, Pose.STRETCHED)
-    theta = inverse_kinematics(arm, position, reference)
-    if theta is None:
-        raise InputError(f"{name} tip position {tuple(position.tolist())} is not reachable by the "
-                         "arm's inverse kinematics")
-    if np.linalg.svd(arm.tip_jacobian(theta, data), compute_uv=False)[-1] < 1e-8:
-        return JointEnd(theta, position, target, Pose.SINGULAR)
-    if arm.n_joints == 2:
-        return JointEnd(theta, position, target, Pose.NOT_REDUNDANT)
-    return TipEnd(theta, position, target)
+    return None

@@ -61,8 +61,11 @@ class PathConstrained(Problem):
         if arm.n_joints < 3:
             raise InputError(f"the arm has {arm.n_joints} joints: holding its tip on a planar "
                              "path leaves no freedom to optimise (it needs at least 3)")
+        if arm.n_joints <= arm.task_dimension:
+            raise InputError(f"the arm has {arm.n_joints} joints: holding its tip on a path in "
+                             f"{arm.task_dimension} dimensions leaves no freedom to optimise")
         weights = _weights(weights, PathWeights)
-        start = resolve_end(arm, Tip(*path.start), "start", np.zeros(arm.n_joints))
+        start = resolve_end(arm, Tip(*path.start), "start")
         if start.singular:
             position = tuple(start.position.round(4).tolist())
             raise SingularPoseError(f"the path starts at {position}, a singular pose of the arm, "

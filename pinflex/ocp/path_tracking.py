@@ -24,10 +24,14 @@ __all__ = ["PathTracking", "check_path", "path_cost"]
 
 
 def check_path(arm: object, path: object) -> None:
-    """``path`` a TipPath and ``arm`` a FlexibleArm, or an InputError naming the one that is not."""
+    """``path`` a TipPath and ``arm`` a FlexibleArm, the path's points of the arm's task
+    dimension Z, or an InputError naming the one that is not."""
     if not isinstance(path, TipPath):
         raise InputError(f"path must be a pinflex.paths.TipPath, got {type(path).__name__}")
     _check_arm(arm)
+    if path.dimension != arm.task_dimension:
+        raise InputError(f"path dimension {path.dimension} differs from the arm's task dimension "
+                         f"{arm.task_dimension} (2: a planar arm's XY plane, 3: space)")
 
 
 def path_cost(weights: PathWeights, path: TipPath, deflection_measure: str = "dynamic") -> CostSum:

@@ -1,9 +1,13 @@
-r"""Desired tip paths sigma_d(t) in the base XY plane, with their first two time derivatives.
+r"""Desired tip paths sigma_d(t), with their first two time derivatives: Z = 2 coordinates in the
+base XY plane for a planar arm, Z = 3 in the base frame for a spatial one (``arm.task_dimension``;
+a path's own is :attr:`TipPath.dimension`, fixed by the points it is given).
 
 A path problem (docs/model.md, section 6) needs sigma_d, d sigma_d/dt and d^2 sigma_d/dt^2 at any
-instant of [0, T]. Three kinds:
+instant of [0, T]. Four kinds:
 
-- :class:`CircularArc`: a circle's arc run with a rest-to-rest timing law (the paper's path);
+- :class:`Line`: a straight segment run with the rest-to-rest timing law;
+- :class:`CircularArc`: a circle's arc run with a rest-to-rest timing law (the paper's path); in
+  space the circle's plane is given by its normal;
 - :class:`SampledPath`: samples (t_k, p_k) through a quintic interpolating spline, so that the
   acceleration is continuous (C^4);
 - :class:`FunctionPath`: user callables for the position and its two derivatives.
@@ -28,6 +32,7 @@ from ..model.checks import number, positive
 __all__ = [
     "CircularArc",
     "FunctionPath",
+    "Line",
     "SampledPath",
     "TipPath",
     "path_from_dict",
@@ -48,17 +53,23 @@ def quintic_timing(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 class TipPath(ABC):
-    """sigma_d(t) over [0, duration] s, in m, in the base XY plane."""
+    """sigma_d(t) over [0, duration] s, in m: Z = :attr:`dimension` coordinates (2 in the base
+    XY plane, 3 in space)."""
 
     duration: float
 
     @abstractmethod
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(sigma_d, d sigma_d / dt, d^2 sigma_d / dt^2) at times t (m,): each (m, 2), m,
+        """(sigma_d, d sigma_d / dt, d^2 sigma_d / dt^2) at times t (m,): each (m, Z), m,
         m/s, m/s^2."""
 
+    @property
+    def dimension(self) -> int:
+        """Z, the number of the path's coordinates."""
+        return int(self.start.size)
+
     def position(self, t: np.ndarray) -> np.ndarray:
-        """sigma_d(t), (m, 2) m (a scalar t gives (2,))."""
+        """sigma_d(t), (m, Z) m (a scalar t gives (Z,))."""
         return self._one(t, 0)
 
     def velocity(self, t: np.ndarray) -> np.ndarray:
@@ -83,7 +94,7 @@ class TipPath(ABC):
     def to_dict(self) -> dict:
         """A plain description (JSON) that :func:`path_from_dict` rebuilds the path from."""
         raise InputError(f"a {type(self).__name__} cannot be written to a file; use a "
-                         "CircularArc or a SampledPath")
+                         "Line, a CircularArc or a SampledPath")
 
     def _one(self, t: np.ndarray, which: int) -> np.ndarray:
         scalar = np.ndim(t) == 0
@@ -95,27 +106,88 @@ def _positive_duration(duration: float) -> float:
     return positive(duration, "path duration", what="number of seconds")
 
 
-def _point(value: object, name: str) -> np.ndarray:
+def _point(value: object, name: str, size: int | None = None) -> np.ndarray:
+    """A point (2,) (x, y) or (3,) (x, y, z) m; ``size`` the one required, if any."""
+    sizes = (2, 3) if size is None else (size,)
+    what = " or ".join({2: "two numbers (x, y)", 3: "three numbers (x, y, z)"}[k] for k in sizes)
     try:
         point = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise InputError(f"{name} must be two numbers (x, y) in m, got {value!r}") from None
-    if point.shape != (2,) or not np.all(np.isfinite(point)):
-        raise InputError(f"{name} must be two finite numbers (x, y) in m, got {value!r}")
+        raise InputError(f"{name} must be {what} in m, got {value!r}") from None
+    if point.ndim != 1 or point.size not in sizes or not np.all(np.isfinite(point)):
+        raise InputError(f"{name} must be {what}, finite, in m, got {value!r}")
     return point
 
 
-class CircularArc(TipPath):
-    """sigma_d = c + r (cos alpha, sin alpha), alpha = alpha_0 + (alpha_1 - alpha_0) s(t / T),
-    with the rest-to-rest quintic timing s; counter-clockwise when alpha_1 > alpha_0.
+def plane_axes(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(u, v) (3,) each: orthonormal axes of the plane through the origin with unit ``normal``
+    (3,), v = normal x u, u the base x axis projected onto the plane (the base y axis where the
+    normal is within 45 deg of x, so that the projection is never short): the polar angles of
+    a :class:`CircularArc` in space are measured from u towards v."""
+    axis = np.eye(3)[0] if abs(normal[0]) < np.sqrt(0.5) else np.eye(3)[1]
+    u = axis - (axis @ normal) * normal
+    u = u / np.linalg.norm(u)
+    return u, np.cross(normal, u)
 
-    centre (2,) m; radius m; start_angle, end_angle rad (polar angles about the centre);
-    duration T s.
+
+def _unit_normal(normal: object) -> np.ndarray:
+    vector = _point(normal, "arc normal", 3)
+    length = float(np.linalg.norm(vector))
+    if length == 0.0:
+        raise InputError("arc normal (0, 0, 0) has no direction")
+    return vector / length
+
+
+class Line(TipPath):
+    """sigma_d = a + (b - a) s(t / T): the straight segment from ``start`` a to ``end`` b (2,)
+    or (3,) m, run with the rest-to-rest quintic timing s in ``duration`` T s."""
+
+    def __init__(self, start: tuple[float, ...], end: tuple[float, ...],
+                 duration: float) -> None:
+        self.a = _point(start, "line start")
+        self.b = _point(end, "line end", self.a.size)
+        if np.array_equal(self.a, self.b):
+            raise InputError(f"line start and end are the same point {tuple(self.a.tolist())}: "
+                             "the path does not move")
+        self.duration = _positive_duration(duration)
+
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s, ds, dds = quintic_timing(np.asarray(t, dtype=float) / self.duration)
+        span = self.b - self.a
+        return (self.a + s[..., None] * span, (ds / self.duration)[..., None] * span,
+                (dds / self.duration**2)[..., None] * span)
+
+    def to_dict(self) -> dict:
+        return {"kind": "line", "start": self.a.tolist(), "end": self.b.tolist(),
+                "duration": self.duration}
+
+    def __repr__(self) -> str:
+        return (f"Line({tuple(self.a.round(4).tolist())} -> {tuple(self.b.round(4).tolist())}, "
+                f"{self.duration:g} s)")
+
+
+class CircularArc(TipPath):
+    """sigma_d = c + r (cos alpha u + sin alpha v), alpha = alpha_0 + (alpha_1 - alpha_0)
+    s(t / T), with the rest-to-rest quintic timing s; counter-clockwise (about the normal) when
+    alpha_1 > alpha_0.
+
+    centre (2,) m in the base XY plane (u, v the base x and y axes), or (3,) m in space with the
+    circle's ``normal`` (3,) (u, v from :func:`plane_axes`); radius m; start_angle, end_angle
+    rad (polar angles about the centre); duration T s.
     """
 
-    def __init__(self, centre: tuple[float, float], radius: float, start_angle: float,
-                 end_angle: float, duration: float) -> None:
+    def __init__(self, centre: tuple[float, ...], radius: float, start_angle: float,
+                 end_angle: float, duration: float,
+                 normal: tuple[float, float, float] | None = None) -> None:
         self.centre = _point(centre, "arc centre")
+        if self.centre.size == 2 and normal is not None:
+            raise InputError(f"arc normal {normal!r} given with a planar centre: an arc in the "
+                             "base XY plane has none")
+        if self.centre.size == 3 and normal is None:
+            raise InputError("arc normal is missing: an arc about a 3-D centre needs its plane's "
+                             "normal")
+        self.normal = None if normal is None else _unit_normal(normal)
+        self.axes = np.eye(2) if normal is None else np.array(plane_axes(self.normal))
         positive(radius, "arc radius", "m", "length")
         for name, angle in (("start_angle", start_angle), ("end_angle", end_angle)):
             number(angle, f"arc {name}", "a finite angle in rad")
@@ -126,23 +198,28 @@ class CircularArc(TipPath):
         self.duration = _positive_duration(duration)
 
     @classmethod
-    def through(cls, centre: tuple[float, float], start: tuple[float, float],
-                end: tuple[float, float], duration: float, clockwise: bool = False
-                ) -> CircularArc:
+    def through(cls, centre: tuple[float, ...], start: tuple[float, ...],
+                end: tuple[float, ...], duration: float, clockwise: bool = False,
+                normal: tuple[float, float, float] | None = None) -> CircularArc:
         """The arc about ``centre`` from the point ``start`` (which fixes the radius) to the
         polar angle of ``end`` (which need not lie on the circle), counter-clockwise unless
-        ``clockwise``."""
-        centre_, start_, end_ = (_point(v, n) for v, n in ((centre, "arc centre"),
-                                                           (start, "arc start"), (end, "arc end")))
+        ``clockwise``. In space (3-D points) the circle's plane is the one through the three
+        points, its normal (start - c) x (end - c) (counter-clockwise then runs the short way),
+        or the given ``normal``, to which start - c must be perpendicular (end is projected)."""
+        centre_ = _point(centre, "arc centre")
+        start_, end_ = (_point(v, n, centre_.size) for v, n in ((start, "arc start"),
+                                                                 (end, "arc end")))
         radius = float(np.linalg.norm(start_ - centre_))
         if radius == 0.0:
             raise InputError("arc start coincides with its centre")
-        a0 = float(np.arctan2(*(start_ - centre_)[::-1]))
-        a1 = float(np.arctan2(*(end_ - centre_)[::-1]))
+        if centre_.size == 3:
+            normal = _arc_normal(centre_, start_, end_, radius, normal)
+        axes = np.eye(2) if normal is None else np.array(plane_axes(_unit_normal(normal)))
+        a0, a1 = (float(np.arctan2(*(axes @ (point - centre_))[::-1])) for point in (start_, end_))
         sweep = (a1 - a0) % (2 * np.pi)
         if clockwise:
             sweep -= 2 * np.pi
-        return cls(tuple(centre_), radius, a0, a0 + sweep, duration)
+        return cls(tuple(centre_), radius, a0, a0 + sweep, duration, normal=normal)
 
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         t = np.asarray(t, dtype=float)
@@ -151,25 +228,44 @@ class CircularArc(TipPath):
         alpha = self.start_angle + span * s
         rate = span * ds / self.duration
         rate2 = span * dds / self.duration**2
-        radial = np.stack([np.cos(alpha), np.sin(alpha)], axis=-1)
-        tangent = np.stack([-np.sin(alpha), np.cos(alpha)], axis=-1)
+        radial = np.stack([np.cos(alpha), np.sin(alpha)], axis=-1) @ self.axes
+        tangent = np.stack([-np.sin(alpha), np.cos(alpha)], axis=-1) @ self.axes
         position = self.centre + self.radius * radial
         velocity = self.radius * rate[..., None] * tangent
         acceleration = self.radius * (rate2[..., None] * tangent - (rate**2)[..., None] * radial)
         return position, velocity, acceleration
 
     def to_dict(self) -> dict:
-        return {"kind": "circular_arc", "centre": self.centre.tolist(), "radius": self.radius,
-                "start_angle": self.start_angle, "end_angle": self.end_angle,
-                "duration": self.duration}
+        described = {"kind": "circular_arc", "centre": self.centre.tolist(),
+                     "radius": self.radius, "start_angle": self.start_angle,
+                     "end_angle": self.end_angle, "duration": self.duration}
+        if self.normal is not None:
+            described["normal"] = self.normal.tolist()
+        return described
 
     def __repr__(self) -> str:
         return (f"CircularArc(centre={tuple(self.centre.round(4).tolist())}, radius={self.radius:g}, "
                 f"angles {self.start_angle:.4f} -> {self.end_angle:.4f} rad, {self.duration:g} s)")
 
 
+def _arc_normal(centre: np.ndarray, start: np.ndarray, end: np.ndarray, radius: float,
+                normal: object) -> np.ndarray:
+    """The normal (3,) of a spatial arc through ``start`` about ``centre``: the given one, with
+    start - c perpendicular to it, or (start - c) x (end - c)."""
+    if normal is None:
+        cross = np.cross(start - centre, end - centre)
+        if np.linalg.norm(cross) <= 1e-12 * radius * max(np.linalg.norm(end - centre), 1e-300):
+            raise InputError("arc centre, start and end are collinear: give the arc's normal")
+        return cross / np.linalg.norm(cross)
+    unit = _unit_normal(normal)
+    if abs(unit @ (start - centre)) > 1e-9 * radius:
+        raise InputError(f"arc normal {tuple(unit.round(6).tolist())} is not perpendicular to "
+                         "start - centre: the start is not on the circle's plane")
+    return unit
+
+
 class SampledPath(TipPath):
-    """Samples t (k,) s from 0 to T and points (k, 2) m, k >= 6, through a quintic
+    """Samples t (k,) s from 0 to T and points (k, Z) m, Z = 2 or 3, k >= 6, through a quintic
     interpolating spline (scipy's make_interp_spline, k = 5): position, velocity and
     acceleration continuous. For a rest-to-rest motion the samples themselves must start and
     end at rest (e.g. be taken from a path with a rest-to-rest timing law)."""
@@ -180,9 +276,10 @@ class SampledPath(TipPath):
             points = np.asarray(points, dtype=float)
         except (TypeError, ValueError):
             raise InputError("path samples must be arrays of numbers") from None
-        if t.ndim != 1 or points.shape != (t.size, 2):
-            raise InputError(f"path samples need t (k,) and points (k, 2), got t {t.shape} and "
-                             f"points {points.shape}")
+        if t.ndim != 1 or points.ndim != 2 or points.shape[0] != t.size or \
+                points.shape[1] not in (2, 3):
+            raise InputError(f"path samples need t (k,) and points (k, 2) or (k, 3), got t "
+                             f"{t.shape} and points {points.shape}")
         if t.size < 6:
             raise InputError(f"a sampled path needs at least 6 samples for its quintic spline, "
                              f"got {t.size}")
@@ -212,7 +309,8 @@ class SampledPath(TipPath):
 
 class FunctionPath(TipPath):
     """User callables position(t), velocity(t), acceleration(t), each mapping times (m,) to
-    (m, 2); checked once on a probe of 11 instants (shapes, finiteness, and that velocity and
+    (m, Z), Z = 2 or 3 (fixed by position's first answer); checked once on a probe of 11
+    instants (shapes, finiteness, and that velocity and
     acceleration are the derivatives of position to 1e-4 relative by central differences)."""
 
     def __init__(self, position: Callable[[np.ndarray], np.ndarray],
@@ -223,6 +321,7 @@ class FunctionPath(TipPath):
         for name, function in zip(("position", "velocity", "acceleration"), self._functions):
             if not callable(function):
                 raise InputError(f"path {name} must be callable, got {function!r}")
+        self._size = self._answer_size()
         probe = np.linspace(0.05, 0.95, 11) * self.duration
         values = self.evaluate(probe)
         h = 1e-5 * self.duration
@@ -234,6 +333,18 @@ class FunctionPath(TipPath):
                 raise InputError(f"path {name} is not the time derivative of its "
                                  f"{'position' if order == 1 else 'velocity'}")
 
+    def _answer_size(self) -> int:
+        """Z of the position's answer at t = 0 (2 or 3)."""
+        t = np.zeros(1)
+        try:
+            value = np.asarray(self._functions[0](t), dtype=float)
+        except Exception as exc:   # a user's function: say whose it is, keep the reason
+            raise InputError(f"path position(t) failed: {exc}") from exc
+        if value.ndim != 2 or value.shape[-1] not in (2, 3):
+            raise InputError(f"path position(t) must return shape (m, 2) or (m, 3), got "
+                             f"{value.shape}")
+        return int(value.shape[-1])
+
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         t = np.asarray(t, dtype=float)
         values = []
@@ -242,9 +353,9 @@ class FunctionPath(TipPath):
                 value = np.asarray(function(t), dtype=float)
             except Exception as exc:   # a user's function: say whose it is, keep the reason
                 raise InputError(f"path {name}(t) failed: {exc}") from exc
-            if value.shape != (*t.shape, 2) or not np.all(np.isfinite(value)):
+            if value.shape != (*t.shape, self._size) or not np.all(np.isfinite(value)):
                 raise InputError(f"path {name}(t) must return finite values of shape "
-                                 f"{(*t.shape, 2)}, got shape {value.shape}")
+                                 f"{(*t.shape, self._size)}, got shape {value.shape}")
             values.append(value)
         return tuple(values)
 
@@ -255,7 +366,10 @@ def path_from_dict(description: dict) -> TipPath:
     if kind == "circular_arc":
         return CircularArc(tuple(description["centre"]), description["radius"],
                            description["start_angle"], description["end_angle"],
-                           description["duration"])
+                           description["duration"], normal=description.get("normal"))
+    if kind == "line":
+        return Line(tuple(description["start"]), tuple(description["end"]),
+                    description["duration"])
     if kind == "sampled":
         return SampledPath(np.array(description["t"]), np.array(description["points"]))
-    raise InputError(f"unknown path kind {kind!r}: expected 'circular_arc' or 'sampled'")
+    raise InputError(f"unknown path kind {kind!r}: expected 'circular_arc', 'line' or 'sampled'")

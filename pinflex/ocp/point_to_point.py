@@ -100,7 +100,7 @@ def resolve_ends(arm: FlexibleArm, start: Tip | Joints, goal: Tip | Joints,
                  goal_angles: np.ndarray | None) -> tuple[End, End]:
     """The two ends; the goal's guess is the inverse kinematics nearest ``goal_angles``, or
     by default nearest the start's angles."""
-    start_end = resolve_end(arm, start, "start", np.zeros(arm.n_joints))
+    start_end = resolve_end(arm, start, "start")
     reference = start_end.theta if goal_angles is None else arm._vector(
         goal_angles, arm.n_joints, "goal_angles")
     return start_end, resolve_end(arm, goal, "goal", reference)

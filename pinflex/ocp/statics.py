@@ -21,8 +21,9 @@ and the torque that holds the pose is the joint rows' remainder, tau_s(theta) =
 h_theta(theta, phi_s, 0) = R2 at that rest state with u = 0 (N m). For one flexible last link
 the modal rows are linear in phi, K phi_s = a (R_N^T g)_y (docs/model.md, section 3), and one
 Newton step is exact; a chain whose next joint rides a deformed tip makes them nonlinear, which
-the iteration takes as it is. With no gravity in the plane of motion (every axis along z, so
-gravity along z does no work in the plane) phi_s = 0, S = 0 and no arm call is made.
+the iteration takes as it is. Where gravity loads no beam (:func:`gravity_loads_beam`: a planar
+arm, every axis along z, without gravity in its XY plane, whose beams gravity along z does no
+work on; or an arm without gravity) phi_s = 0, S = 0 and no arm call is made.
 
 The ends of a motion sit at this rest (:mod:`pinflex.ocp.ends`), and the deflection cost may
 measure the deflection from it (:class:`~pinflex.ocp.costs.TipDeflection`).
@@ -35,7 +36,7 @@ import numpy as np
 from ..errors import ModelError
 from ..model.arm import ArmData, FlexibleArm
 
-__all__ = ["StaticRest", "holding_torque", "in_plane_gravity", "rest_state", "static_deflection",
+__all__ = ["StaticRest", "gravity_loads_beam", "holding_torque", "rest_state", "static_deflection",
            "static_rest"]
 
 #: Newton's method stops when a step is below this, relative to max(|phi|, the scale below).
@@ -46,9 +47,13 @@ DEFLECTION_SCALE = 1e-9
 MAX_ITERATIONS = 30
 
 
-def in_plane_gravity(arm: FlexibleArm) -> bool:
-    """Gravity has a component in the base XY plane, so a beam at rest is deflected."""
-    return bool(np.any(np.asarray(arm.gravity, dtype=float)[:2] != 0.0))
+def gravity_loads_beam(arm: FlexibleArm) -> bool:
+    """Gravity loads some beam, so a beam at rest may be deflected and phi_s must be solved: on
+    a planar arm where gravity has a component in the base XY plane (its beams bend in that
+    plane only), on a spatial arm wherever there is gravity (its beams bend in two directions
+    and turn with the pose, so some pose loads them)."""
+    gravity = np.asarray(arm.gravity, dtype=float)
+    return bool(np.any((gravity[:2] if arm.is_planar else gravity) != 0.0))
 
 
 class StaticRest:
@@ -76,7 +81,7 @@ def static_rest(arm: FlexibleArm, theta: np.ndarray, data: ArmData | None = None
     beam too soft for its load: the rest is unstable or there is none)."""
     theta = np.atleast_2d(np.asarray(theta, dtype=float))
     m, nj, nq, nm = len(theta), arm.n_joints, arm.nq, arm.n_modes
-    if not in_plane_gravity(arm):
+    if not gravity_loads_beam(arm):
         return StaticRest(np.zeros((m, nm)), np.zeros((m, nm, nj)), arm.deflection_matrix)
     x = np.zeros((m, arm.nx))
     x[:, :nj] = theta

@@ -58,8 +58,14 @@ def seeds_every_branch(problem: Problem) -> bool:
 
 def branch_candidates(problem: Problem) -> list[Problem]:
     """``problem`` and, at a goal whose joint angles are free, one copy per other elbow sign
-    pattern of the goal's inverse kinematics, each starting its guess from that solution."""
-    if not problem.goal.angles_free:
+    pattern of the goal's inverse kinematics, each starting its guess from that solution.
+
+    Only on a planar arm: there the signs of theta_2..theta_N are its elbow branches. A spatial
+    arm's signs are not (the Panda's joint 4 is negative over its whole range, and the UR5's
+    shoulder, elbow and wrist flips mix several joints), and 2^(N-1) = 32 or 64 seeds of a
+    spatial arm would cost minutes each: it keeps the problem's own branch, which
+    ``goal_angles`` picks."""
+    if not problem.goal.angles_free or not problem.arm.is_planar:
         return [problem]
     problems, labels = [problem], {problem.branch_label()}
     for signs in itertools.product((1.0, -1.0), repeat=problem.arm.n_joints - 1):

@@ -154,18 +154,18 @@ class Defects(RowGroup):
 
 
 class TipEndRows(RowGroup):
-    """sigma(theta) - p = 0 at an end that fixes the rigid tip, 2 rows at its point."""
-
-    n_rows = 2
+    """sigma(theta) - p = 0 at an end that fixes the rigid tip, Z = ``position.size`` rows at
+    its point (2 planar, 3 spatial)."""
 
     def __init__(self, point: int, position: np.ndarray) -> None:
         self.point, self.position = point, position
+        self.n_rows = int(position.size)
 
     def bounds(self):
-        return np.zeros(2), np.zeros(2)
+        return np.zeros(self.n_rows), np.zeros(self.n_rows)
 
     def blocks(self, nlp):
-        return [(self.row0, 2, self.point, nlp.nu)]
+        return [(self.row0, self.n_rows, self.point, nlp.nu)]
 
     def values(self, nlp, point):
         return nlp.arm.rigid_tip(point.x[self.point, :nlp.nu], nlp.data) - self.position
@@ -208,17 +208,19 @@ class RestRows(RowGroup):
 
 class PathRows(RowGroup):
     """sigma(theta_j) - sigma_d(t_j) = 0 at every point after the first (the start lies on the
-    path already), 2 rows each: the rigid tip held on ``path``."""
+    path already), Z = ``arm.task_dimension`` rows each: the rigid tip held on ``path``."""
 
     def __init__(self, nlp, path: TipPath) -> None:
         self.path = path
-        self.n_rows = 2 * (nlp.n_points - 1)
+        self.size = nlp.arm.task_dimension
+        self.n_rows = self.size * (nlp.n_points - 1)
 
     def bounds(self):
         return np.zeros(self.n_rows), np.zeros(self.n_rows)
 
     def blocks(self, nlp):
-        return [(self.row0 + 2 * (j - 1), 2, j, nlp.nu) for j in range(1, nlp.n_points)]
+        z = self.size
+        return [(self.row0 + z * (j - 1), z, j, nlp.nu) for j in range(1, nlp.n_points)]
 
     def _tip(self, nlp, x: np.ndarray) -> dict[str, np.ndarray]:
         theta = x[1:, :nlp.nu]
@@ -234,7 +236,7 @@ class PathRows(RowGroup):
 
     def add_gradient(self, nlp, point, multipliers, gradient):
         zeta = self._tip(nlp, point.x)["jacobian"]
-        gradient[1:, :nlp.nu] += np.einsum("kij,ki->kj", zeta, self.own(multipliers).reshape(-1, 2))
+        gradient[1:, :nlp.nu] += np.einsum("kij,ki->kj", zeta, self.own(multipliers).reshape(-1, self.size))
 
 
 class TorqueRows(RowGroup):
