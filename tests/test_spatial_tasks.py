@@ -10,6 +10,7 @@ from test_collocation import dense_jacobian
 
 import pinflex
 from pinflex import CircularArc, FunctionPath, InputError, Joints, Line, SampledPath, Tip
+from pinflex.app.problem_file import parse_problem
 from pinflex.io.serialisation import _end_from_dict, _end_to_dict
 from pinflex.methods.direct.hermite_simpson import HermiteSimpson
 from pinflex.ocp.costs import TipTracking
@@ -282,3 +283,44 @@ def test_the_direct_rows_of_a_spatial_tip_end_are_three(ur5):
 def test_a_joint_start_and_tip_goal_resolve_on_the_panda(panda):
     problem = pinflex.PointToPoint(panda, Joints(*default_reference(panda)), PANDA_TIP, 1.5)
     assert problem.goal.n_multipliers == 3 and within_limits(panda, problem.goal.theta)
+
+
+# ----------------------------------------------------------------------------- problem files
+def spatial_document(**changes: object) -> dict:
+    document = {"kind": "point_to_point", "duration": 1.5,
+                "arm": {"model": "ur5_flexible_forearm", "n_modes": 1},
+                "start": {"tip": [0.45, 0.25, 0.35]}, "goal": {"tip": [0.30, -0.40, 0.45]},
+                "weights": {"w_phi": 1e8, "w_tau": 1e-2, "w_v": 1.0}}
+    document.update(changes)
+    return document
+
+
+def test_a_problem_file_gives_a_spatial_arm_3d_tips():
+    problem = parse_problem(spatial_document())
+    np.testing.assert_allclose(problem.goal.position, [0.30, -0.40, 0.45], atol=1e-10)
+    assert problem.goal.n_multipliers == 3
+    with pytest.raises(InputError, match=r"start\.tip"):
+        parse_problem(spatial_document(start={"tip": [0.45, 0.25]}))
+
+
+def test_a_problem_file_gives_a_spatial_path_3d_points_and_a_normal(tmp_path):
+    document = {"kind": "path", "formulation": "elastic", "duration": 1.5,
+                "arm": {"model": "ur5_flexible_forearm", "n_modes": 1},
+                "path": {"centre": C.tolist(), "radius": 0.1, "start_angle": 0.0,
+                         "end_angle": 1.0, "normal": [0.0, 0.0, 1.0]},
+                "weights": {"w_phi": 1.0, "w_tau": 1e-2, "w_e": 1e3}}
+    problem = parse_problem(document)
+    assert problem.path.dimension == 3
+    np.testing.assert_allclose(problem.path.normal, [0.0, 0.0, 1.0])
+    csv = tmp_path / "path.csv"
+    t = np.linspace(0.0, 1.0, 8)
+    points = Line(A, B, 1.0).position(t)
+    csv.write_text("t,x,y,z\n" + "\n".join(",".join(f"{v:.17g}" for v in (tk, *p))
+                                          for tk, p in zip(t, points)))
+    document["path"] = {"samples": "path.csv"}
+    del document["duration"]
+    problem = parse_problem(document, folder=tmp_path)
+    np.testing.assert_allclose(problem.path.points, points, rtol=1e-15)
+    csv.write_text("t,x,y\n" + "\n".join(f"{tk},0,0" for tk in t))
+    with pytest.raises(InputError, match="t,x,y,z"):
+        parse_problem(document, folder=tmp_path)

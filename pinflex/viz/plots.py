@@ -114,12 +114,13 @@ class _Motion:
         return self.theta.shape[1]
 
     def desired(self) -> np.ndarray:
-        """The desired tip positions at ``t``, (n_t, 2) m."""
+        """The desired tip positions at ``t``, (n_t, Z) m (Z the tip's, 2 or 3)."""
         name = f"{self.label or 'the motion'}"
         path = np.asarray(self.desired_tip(self.t), dtype=float)
-        if path.shape != (self.t.size, 2):
+        size = self.rigid_tip.shape[1]
+        if path.shape != (self.t.size, size):
             raise InputError(f"desired_tip(t) of {name} returned shape {path.shape}, expected "
-                             f"({self.t.size}, 2)")
+                             f"({self.t.size}, {size})")
         return path
 
 
@@ -154,11 +155,13 @@ def _adapt(motion: object, number: int, label: str | None, colour: tuple,
     except (TypeError, ValueError) as exc:
         raise InputError(f"{name}: its histories are not numeric arrays ({exc})") from None
     n_t = arrays["t"].size
+    # a spatial arm's tips have z too: (n_t, 3); the tip-path plot shows their XY projection
+    size = 3 if arrays["rigid_tip"].ndim == 2 and arrays["rigid_tip"].shape[1] == 3 else 2
     if arrays["deflections"] is None or arrays["deflections"].ndim == 0:
         arrays["deflections"] = arrays["delta"][:, None]   # a motion that has only delta
     expected = {"t": (n_t,), "theta": (n_t, n_joints), "dtheta": (n_t, n_joints),
-                "tau": (n_t, n_joints), "delta": (n_t,), "rigid_tip": (n_t, 2),
-                "elastic_tip": (n_t, 2), "deflections": (n_t, arrays["deflections"].shape[-1])}
+                "tau": (n_t, n_joints), "delta": (n_t,), "rigid_tip": (n_t, size),
+                "elastic_tip": (n_t, size), "deflections": (n_t, arrays["deflections"].shape[-1])}
     if arrays["t"].ndim != 1 or n_t < 2:
         raise InputError(f"{name}: t must be a 1-D array of at least 2 times, got shape "
                          f"{arrays['t'].shape}")
@@ -363,7 +366,8 @@ def _finite_limits(motions: list[_Motion], attribute: str, joint: int | None) ->
 
 # ---------------------------------------------------------------------------- tip path
 def tip_path(motions: Motions, labels: Sequence[str] | None = None, ax: Axes | None = None) -> Figure:
-    """Rigid (sigma(theta), dashed) and elastic (solid) tip paths in the base XY plane, m.
+    """Rigid (sigma(theta), dashed) and elastic (solid) tip paths in the base XY plane, m (for
+    a spatial arm their projection on it).
 
     Start (o) and goal, the motion's last instant (*), are marked; a motion whose problem has
     ``desired_tip(t) -> (m, 2)`` (a path problem) also shows its desired path (black dotted).
@@ -385,10 +389,10 @@ def _tip_path(motions: list[_Motion], ax: Axes | None, legend: bool = True) -> F
                 linewidth=0.7 * m.width, alpha=0.8, gid="rigid tip", zorder=3)
         ax.plot(m.elastic_tip[:, 0], m.elastic_tip[:, 1], color=m.colour, linewidth=m.width,
                 linestyle=m.dashes, gid="elastic tip", zorder=_zorder(m, 4))
-        ax.plot(*m.rigid_tip[0], marker="o", markersize=8, markerfacecolor="white",
+        ax.plot(*m.rigid_tip[0, :2], marker="o", markersize=8, markerfacecolor="white",
                 markeredgecolor=m.colour, markeredgewidth=1.8, linestyle="none", gid="start",
                 zorder=5)
-        ax.plot(*m.rigid_tip[-1], marker="*", markersize=12, color=m.colour,
+        ax.plot(*m.rigid_tip[-1, :2], marker="*", markersize=12, color=m.colour,
                 markeredgecolor="white", markeredgewidth=0.6, linestyle="none", gid="goal", zorder=5)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
