@@ -1,0 +1,95 @@
+"""The first solves on the spatial arms (issue 15, item 3): a point-to-point motion of the UR5 and
+of the Panda in space, gravity on, rest to rest, one mode per bending direction, by both methods.
+Pontryagin's solve (warm-started from the direct solution, as its default direct seed would be)
+converges, meets the transversality of its free tip ends with Z = 3 multipliers, and its J agrees
+with direct collocation's to 0.5 %. The problems are :data:`SPATIAL_CASES`'s, which
+scripts/benchmark_spatial.py times.
+
+The choices (the UR5's modes are 21-100 Hz, the Panda tool's 9 and 124 Hz, so a mesh must resolve
+a few ms; one mode per bending direction keeps the state at 2n = 18):
+
+- weights: the paper's case 1 shape (deflection first, then torque, then speed), rescaled to the
+  robots' sizes: their deflection beyond the static sag is 0.1-2 mm (the paper arm's ~ cm) and
+  their torque mostly the holding torque against gravity (10-30 N m), so w_phi = 1e8 (UR5) or
+  1e6 (Panda) 1/m^2, w_tau = 1e-2 1/(N m)^2 and w_v = 1 s^2/rad^2 make each term a visible
+  share of J (UR5: 0.16, 4.6, 2.2);
+- a 1.5 s motion, both ends at rest under gravity: on the UR5 between tips 0.67 m apart; on the
+  Panda from its ready pose (joint angles) to a tip 0.83 m away. The Panda's tip to tip motion
+  is not the test's: its last joint does not move the tip (zeta's column 7 is zero), so with
+  both ends free its angle is set only by the hand's small off-axis mass under gravity, whose
+  optimum lies near +-pi, beyond the joint's +-2.8973 rad; Pontryagin's solve then needs the
+  joint-limit continuation (which did not converge: the direct fallback took over, minutes).
+  A joint start fixes that angle, and the motion leaves it there;
+- direct collocation on 100 intervals (Pontryagin's default seed; 40 intervals give J 0.36 %
+  above Pontryagin's on the UR5, 100 give 0.1 %).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+import pinflex
+from pinflex import Joints, Tip, Weights
+from pinflex.ocp.statics import static_rest
+
+#: The Panda's usual "ready" pose (rad), its tool pointing down.
+PANDA_READY = (0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4)
+
+
+@dataclass(frozen=True)
+class SpatialCase:
+    """A point-to-point motion of a bundled spatial arm with one mode per direction."""
+
+    model: str
+    start: Tip | Joints
+    goal: Tip | Joints
+    duration: float
+    weights: Weights
+    mesh: int = 100
+
+
+#: The first spatial solves, by robot.
+SPATIAL_CASES = {
+    "ur5": SpatialCase("ur5_flexible_forearm", Tip(0.45, 0.25, 0.35), Tip(0.30, -0.40, 0.45),
+                       1.5, Weights(1e8, 1e-2, 1.0)),
+    "panda": SpatialCase("panda_flexible_tool", Joints(*PANDA_READY), Tip(0.50, -0.30, 0.50),
+                         1.5, Weights(1e6, 1e-2, 1.0)),
+}
+
+
+def spatial_case(robot: str) -> pinflex.PointToPoint:
+    """The :data:`SPATIAL_CASES` problem of ``robot``."""
+    case = SPATIAL_CASES[robot]
+    arm = pinflex.FlexibleArm.from_urdf(pinflex.bundled_model(case.model), n_modes=1)
+    return pinflex.PointToPoint(arm, case.start, case.goal, case.duration, case.weights)
+
+
+def assert_transversality(solution: pinflex.Solution, end: object, row: int) -> None:
+    """lambda_theta + S^T lambda_phi in the row space of zeta (3 rows) at a free tip end: its
+    part in zeta's null space (dimension N - 3) vanishes relative to the costate."""
+    arm = solution.problem.arm
+    nj, nq = arm.n_joints, arm.nq
+    theta, costate = solution.x[row, :nj], solution.costate[row]
+    angles = costate[:nj] + static_rest(arm, theta).slope[0].T @ costate[nj:nq]
+    zeta = arm.tip_jacobian(theta)
+    null = np.eye(nj) - np.linalg.pinv(zeta) @ zeta
+    assert end.n_multipliers == 3
+    assert np.linalg.norm(null @ angles) < 1e-6 * np.linalg.norm(angles)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", sorted(SPATIAL_CASES))
+def test_both_methods_solve_a_spatial_point_to_point_and_agree(robot):
+    problem = spatial_case(robot)
+    direct = pinflex.solve_direct(problem, mesh=SPATIAL_CASES[robot].mesh)
+    assert direct.converged, direct.summary()
+    solution = pinflex.solve(problem, guess=direct, fallback=False)
+    assert solution.converged and solution.method == "pontryagin", solution.diagnostics
+    assert solution.cost == pytest.approx(direct.cost, rel=5e-3)
+    assert solution.hamiltonian_variation < 1e-4
+    for end, row in ((problem.start, 0), (problem.goal, -1)):
+        if end.angles_free:
+            assert_transversality(solution, end, row)
