@@ -58,7 +58,8 @@ def main() -> None:
         direct = pinflex.solve_direct(problem, mesh=mesh)
         direct_seconds = time.perf_counter() - begin
         print(f"  direct ({mesh} intervals): {direct_seconds:.1f} s, J = {direct.cost:.6g}, "
-              f"{direct.status}", flush=True)
+              f"converged {direct.converged} ({direct.diagnostics.get('status')}, "
+              f"{direct.diagnostics.get('iterations')} IPOPT iterations)", flush=True)
         begin = time.perf_counter()
         solution = pinflex.solve(problem, workers=args.workers)
         seconds = time.perf_counter() - begin
