@@ -34,6 +34,9 @@ import pytest
 
 import pinflex
 from pinflex import Joints, Tip, Weights
+from pinflex.methods.pontryagin import Pontryagin, solve_canonical
+from pinflex.methods.pontryagin import canonical as canonical_module
+from pinflex.methods.pontryagin.canonical import STATUS_NUMERICAL_FAILURE
 from pinflex.ocp.statics import static_rest
 
 #: The Panda's usual "ready" pose (rad), its tool pointing down.
@@ -94,3 +97,19 @@ def test_both_methods_solve_a_spatial_point_to_point_and_agree(robot):
     for end, row in ((problem.start, 0), (problem.goal, -1)):
         if end.angles_free:
             assert_transversality(solution, end, row)
+
+
+def test_a_mesh_beyond_memory_is_a_failed_stage(one_mode_arm, monkeypatch):
+    """solve_bvp's LU running out of memory (as the Panda's tip-to-tip refinement did, on a mesh
+    grown towards max_nodes) ends the stage with its status and reason, not the solve."""
+    def out_of_memory(*args, **options):
+        raise MemoryError("Not enough memory to perform factorization.")
+
+    monkeypatch.setattr(canonical_module, "solve_bvp", out_of_memory)
+    problem = pinflex.PointToPoint(one_mode_arm, Tip(1.4, 0.0), Tip(1.27, 0.1), 3.0)
+    canonical = Pontryagin(problem)
+    t = np.linspace(0.0, 3.0, 11)
+    result = solve_canonical(canonical, t, np.zeros((2 * canonical.n_state, t.size)),
+                             np.zeros(canonical.n_parameters), tol=1e-3)
+    assert not result.success and result.status == STATUS_NUMERICAL_FAILURE
+    assert "MemoryError" in result.message
