@@ -324,3 +324,12 @@ def test_a_problem_file_gives_a_spatial_path_3d_points_and_a_normal(tmp_path):
     csv.write_text("t,x,y\n" + "\n".join(f"{tk},0,0" for tk in t))
     with pytest.raises(InputError, match="t,x,y,z"):
         parse_problem(document, folder=tmp_path)
+
+
+def test_a_spatial_arm_seeds_only_its_own_branch(ur5):
+    """The signs of theta_2..theta_N are a planar arm's elbow branches, not a spatial arm's:
+    its seeds are the problem's own (``goal_angles`` picks another)."""
+    from pinflex.solvers.seeds import branch_candidates
+
+    problem = pinflex.PointToPoint(ur5, Tip(*B), UR5_TIP, 1.5)
+    assert problem.goal.angles_free and branch_candidates(problem) == [problem]
