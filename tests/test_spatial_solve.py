@@ -16,11 +16,13 @@ a few ms; one mode per bending direction keeps the state at 2n = 18):
 - a 1.5 s motion, both ends at rest under gravity: on the UR5 between tips 0.67 m apart; on the
   Panda from its ready pose (joint angles) to a tip 0.83 m away. The Panda's tip to tip motion
   is not the test's: its last joint does not move the tip (zeta's column 7 is zero), so with
-  both ends free its angle is set only by the hand's small off-axis mass under gravity (the
-  holding torque's |tau_s|^2 varies by 2 % over the joint's range), which pulls it onto its
-  lower stop, -2.8973 rad (the direct solution rests there); Pontryagin's solve then needs the
-  joint-limit continuation, which did not converge (Tip(0.6, 0.25, 0.3) to the goal below:
-  the direct fallback took over, > 10 min). A joint start fixes that angle;
+  both ends free its angle is set only by the weak pull of the hand's off-axis mass (the
+  holding torque's |tau_s|^2 varies by 0.2-2 % over the joint's range), and the optimum
+  turns it beyond its stops, +-2.8973 rad (from Tip(0.6, 0.25, 0.3) the direct solution rests
+  on the lower stop; from Tip(0.55, 0.2, 0.6) the free one passes it by 0.11 rad).
+  Pontryagin's solve then needs the joint-limit continuation, which did not converge (the
+  direct fallback took over, > 10 min, and the refinement's mesh outgrew memory). A joint
+  start fixes that angle;
 - direct collocation on 100 intervals (Pontryagin's default seed; 40 intervals give J 0.36 %
   above Pontryagin's on the UR5, 100 give 0.1 %).
 """
