@@ -333,3 +333,23 @@ def test_a_spatial_arm_seeds_only_its_own_branch(ur5):
 
     problem = pinflex.PointToPoint(ur5, Tip(*B), UR5_TIP, 1.5)
     assert problem.goal.angles_free and branch_candidates(problem) == [problem]
+
+
+def test_a_path_constraint_in_space_has_z_rows(ur5):
+    """The rigid tip held on a 3-D line: the goal frees N - Z = 3 joints, the NLP holds Z = 3
+    rows at each point after the first, sigma(theta_j) - sigma_d(t_j), with their Jacobian."""
+    problem = pinflex.PathConstrained(ur5, Line(B, UR5_TIP.position, 1.5),
+                                      pinflex.PathWeights(1e8, 1e-2, 1.0))
+    assert problem.goal.free_joints.size == 3
+    nlp = HermiteSimpson(problem, 2)
+    rows = next(g for g in nlp.groups if type(g).__name__ == "PathRows")
+    assert rows.n_rows == 3 * (nlp.n_points - 1)
+    z = nlp.initial_guess() + 1e-3 * np.random.default_rng(5).standard_normal(nlp.n_variables)
+    x, _ = nlp.split(z)
+    expected = np.array([ur5.rigid_tip(theta) for theta in x[1:, :ur5.n_joints]]) \
+        - problem.path.position(nlp.times[1:])
+    np.testing.assert_allclose(nlp.constraints(z)[rows.row0:rows.row0 + rows.n_rows],
+                               expected.ravel(), atol=1e-14)
+    jacobian = dense_jacobian(nlp, z)
+    numeric = central_difference(nlp.constraints, z, 1e-6)
+    assert np.max(np.abs(jacobian - numeric)) < 1e-6 * np.max(np.abs(jacobian))
