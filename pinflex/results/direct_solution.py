@@ -53,7 +53,7 @@ class DirectSolution(TrajectoryMeasures):
     @property
     def delta(self) -> np.ndarray:
         """The last flexible link's tip deflection (P,), m."""
-        return self.deflections[:, -1]
+        return self.deflections[:, self.problem.arm.tip_deflection_row]
 
     def summary(self) -> str:
         d = self.diagnostics

@@ -79,7 +79,7 @@ class Solution(TrajectoryMeasures):
         self.jerk = None if problem.jerk is None else along.control
         #: each flexible link's tip deflection (n_t, F); delta the last link's (n_t,)
         self.deflections = self.x[:, nj:arm.nq] @ arm.deflection_matrix.T
-        self.delta = self.deflections[:, -1]
+        self.delta = self.deflections[:, arm.tip_deflection_row]
         data = canonical.data
         self.elastic_tip = arm.elastic_tip_batch(self.x[:, :arm.nq], data)[0]
         still = np.zeros_like(self.theta)
