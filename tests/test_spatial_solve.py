@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from conftest import robots_installed as pinflex_robots
 
 import pinflex
 from pinflex import Joints, Tip, Weights
@@ -115,3 +116,20 @@ def test_a_mesh_beyond_memory_is_a_failed_stage(one_mode_arm, monkeypatch):
                              np.zeros(canonical.n_parameters), tol=1e-3)
     assert not result.success and result.status == STATUS_NUMERICAL_FAILURE
     assert "MemoryError" in result.message
+
+
+def test_a_spatial_solution_saves_and_loads(tmp_path):
+    """The arm is rebuilt with each family's modes (the beam's modes_argument), so the loaded
+    solution has the saved state, tip in 3-D and deflection along e1."""
+    if not pinflex_robots():
+        pytest.skip("example-robot-data is not installed (pip install 'pinflex[robots]')")
+    problem = spatial_case("ur5")
+    with pytest.warns(pinflex.ConvergenceWarning):
+        direct = pinflex.solve_direct(problem, 10, max_iterations=3)
+    solution = pinflex.Solution.from_direct(direct)
+    loaded = pinflex.load_solution(solution.save(tmp_path / "ur5"))
+    assert loaded.problem.arm.n_modes == problem.arm.n_modes == 3
+    np.testing.assert_array_equal(loaded.x, solution.x)
+    np.testing.assert_allclose(loaded.elastic_tip, solution.elastic_tip, rtol=0, atol=1e-15)
+    assert loaded.elastic_tip.shape[1] == 3
+    np.testing.assert_array_equal(loaded.delta, solution.x[:, 6])    # phi_y's one mode
