@@ -27,6 +27,14 @@ def robots_installed() -> bool:
     return True
 
 
+@pytest.fixture
+def robots() -> None:
+    """Skips the test where example-robot-data is genuinely not installed (CI installs it with
+    the test extra)."""
+    if not robots_installed():
+        pytest.skip("example-robot-data is not installed (pip install 'pinflex[robots]')")
+
+
 def robot_arm(name: str, **options: object) -> pinflex.FlexibleArm:
     """A bundled robot overlay's arm (``options`` those of from_urdf), the test skipped where
     example-robot-data is missing."""

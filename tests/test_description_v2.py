@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -307,13 +306,6 @@ def test_the_version_2_payload_sits_at_length_along_the_axis():
 # The bundled overlays' descriptions (they need example-robot-data)
 # ---------------------------------------------------------------------------------------------
 
-
-@pytest.fixture
-def robots():
-    try:
-        metadata.distribution("example-robot-data")
-    except metadata.PackageNotFoundError:
-        pytest.skip("example-robot-data is not installed (pip install 'pinflex[robots]')")
 
 
 def test_the_bundled_overlays_read_as_the_design_notes_say(robots):

@@ -201,13 +201,6 @@ def test_load_arm_hashes_the_overlay_then_its_base(tmp_path, monkeypatch):
 # ---------------------------------------------------------------------------------------------
 
 
-@pytest.fixture
-def robots():
-    try:
-        metadata.distribution(robot_data.PACKAGE)
-    except metadata.PackageNotFoundError:
-        pytest.skip(f"{robot_data.PACKAGE} is not installed (pip install 'pinflex[robots]')")
-
 
 def bundled(name: str) -> tuple[etree._Element, list[Path]]:
     path = MODELS / f"{name}.urdf"

@@ -3,7 +3,6 @@ were (CRBA and RNEA to 1e-12), puts the beam's line on the link and the rest whe
 
 from __future__ import annotations
 
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +11,6 @@ import pytest
 from lxml import etree
 
 from pinflex import ModelError
-from pinflex.model import robot_data
 from pinflex.model.description import parse_urdf_file, read_pinflex
 from pinflex.model.overlay import resolve_overlay
 from pinflex.model.remainder import ROOT_SUFFIX, TIP_SUFFIX, split_remainder
@@ -222,13 +220,6 @@ def test_a_name_pinflex_would_make_that_the_urdf_has_is_a_model_error():
 # The UR5's forearm (needs example-robot-data)
 # ---------------------------------------------------------------------------------------------
 
-
-@pytest.fixture
-def robots():
-    try:
-        metadata.distribution(robot_data.PACKAGE)
-    except metadata.PackageNotFoundError:
-        pytest.skip(f"{robot_data.PACKAGE} is not installed (pip install 'pinflex[robots]')")
 
 
 def test_the_ur5_forearms_split_keeps_the_ur5s_rigid_dynamics(robots):

@@ -11,15 +11,6 @@ from pinflex import ModelError
 from pinflex.model import robot_data
 
 
-@pytest.fixture
-def robots():
-    """Skips when example-robot-data is genuinely not installed (CI installs it with [test])."""
-    try:
-        metadata.distribution(robot_data.PACKAGE)
-    except metadata.PackageNotFoundError:
-        pytest.skip(f"{robot_data.PACKAGE} is not installed (pip install 'pinflex[robots]')")
-
-
 def test_the_ur5_and_the_panda_are_found_where_the_package_installs_them(robots):
     robots_dir = robot_data.robots_directory()
     assert robots_dir == robot_data.package_share() / "example-robot-data" / "robots"

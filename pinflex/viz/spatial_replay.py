@@ -392,31 +392,12 @@ class SpatialScene(_Scene):
         """A plain summary of the scene, written into the page for readers and tests: the
         planar page's keys, with the 3-D box the page frames, the meshes drawn (path -> file),
         the geometries left out and each tube's radius (m)."""
-        return {
-            "generator": "pinflex.export_html",
-            "arm": self.name,
-            "spatial": True,
-            "duration_s": self.duration,
-            "t0_s": float(self.motion.t[0]),
-            "fps": self.options.fps,
-            "frames": len(self.keys),
-            "magnification": self.options.magnification,
-            "segments": self.options.segments,
-            "light": self.options.light,
-            "objects": [path for path, _ in self.objects],
-            "animated": [track.path for track in self.tracks],
-            "beam_segments": self.segment_paths,
-            "meshes": self.mesh_paths,
-            "hidden_geometries": self.hidden,
-            "skipped_geometries": self.skipped,
-            "tube_radius": self.tube_radius,
-            "desired_path": self.desired_drawn,
-            "camera": self.camera(),
-            "converged": self.motion.converged,
-            "frame": {"low": self.low.tolist(), "high": self.high.tolist(),
-                      "view": VIEW_DIRECTION.tolist(),
-                      "outline": np.round(self.outline, 5).tolist()},
-        }
+        return {**self._summary(), "spatial": True, "light": self.options.light,
+                "meshes": self.mesh_paths, "hidden_geometries": self.hidden,
+                "skipped_geometries": self.skipped, "tube_radius": self.tube_radius,
+                "frame": {"low": self.low.tolist(), "high": self.high.tolist(),
+                          "view": VIEW_DIRECTION.tolist(),
+                          "outline": np.round(self.outline, 5).tolist()}}
 
 
 _PRIMITIVES = {"triangles", "polylist", "polygons", "trifans", "tristrips", "lines", "linestrips"}

@@ -666,6 +666,12 @@ class _Scene:
 
     def manifest(self) -> dict:
         """A plain summary of the scene, written into the page for readers and tests."""
+        return {**self._summary(),
+                "frame": {"centre": self.centre.tolist(),
+                          "half_extent": self.half_extent.tolist(), "lift": self.lift}}
+
+    def _summary(self) -> dict:
+        """The manifest's keys that every scene has."""
         return {
             "generator": "pinflex.export_html",
             "arm": self.name,
@@ -681,8 +687,6 @@ class _Scene:
             "desired_path": self.desired_drawn,
             "camera": self.camera(),
             "converged": self.motion.converged,
-            "frame": {"centre": self.centre.tolist(), "half_extent": self.half_extent.tolist(),
-                      "lift": self.lift},
         }
 
 
