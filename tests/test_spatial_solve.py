@@ -30,6 +30,7 @@ a few ms; one mode per bending direction keeps the state at 2n = 18):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -133,3 +134,13 @@ def test_a_spatial_solution_saves_and_loads(tmp_path):
     np.testing.assert_allclose(loaded.elastic_tip, solution.elastic_tip, rtol=0, atol=1e-15)
     assert loaded.elastic_tip.shape[1] == 3
     np.testing.assert_array_equal(loaded.delta, solution.x[:, 6])    # phi_y's one mode
+
+
+def test_the_example_problem_file_is_the_ur5_case(robots):
+    """examples/ur5_tip_to_tip.toml states the UR5 case of this file."""
+    from pinflex.app.problem_file import read_problem
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "ur5_tip_to_tip.toml"
+    problem, case = read_problem(example), spatial_case("ur5")
+    assert problem.describe() == case.describe()
+    assert problem.arm.n_modes == case.arm.n_modes and problem.duration == case.duration
