@@ -1,4 +1,4 @@
-r"""A planar serial arm whose links may be flexible: Pinocchio for the chain, the beams for the rest.
+r"""A serial arm whose links may be flexible: Pinocchio for the chain, the beams for the rest.
 
 Generalised coordinates q = [theta_1..theta_N, phi] (relative joint angles, then the modal
 coordinates of the flexible links in chain order, each link's M_f modes together), state
@@ -11,9 +11,10 @@ come from one inverse dynamics, ID(q, dq, ddq) = B ddq + h, assembled from two p
 - the rigid bodies through Pinocchio, on the URDF's chain extended by each flexible link's tip
   joints (:mod:`pinflex.model.chain`): q_p = S q, so the bodies' share of ID is
   S^T RNEA(S q, S dq, S ddq), and of B it is S^T CRBA(S q) S;
-- the line mass of each flexible link f (:mod:`pinflex.model.beam`), which needs only its
-  frame's velocity and acceleration: a wrench W_f handed to the RNEA as an external force on
-  the link's joint, and the modal rows of its own coordinates.
+- the line mass of each flexible link f (:mod:`pinflex.model.line_mass`), which needs only its
+  clamp frame's 6-D velocity and acceleration (its joint's, by the constant X_f = link.clamp):
+  a wrench W_f handed to the RNEA as the external force -X_f^T W_f on the link's joint, and the
+  modal rows of its own coordinates (docs/model.md, sections 3 and 3.3).
 
 Under joint-acceleration control u = ddtheta (the paper's Eq. 17-19), ID's modal rows fix the
 modal accelerations, ddphi = R1(x, u) = -B_pp^-1 (B_pt u + h_p), and its joint rows the torques,
@@ -158,7 +159,7 @@ class AccelerationControlDerivatives:
 
 
 class FlexibleArm:
-    """A planar chain of revolute joints about parallel axes, any of whose links may be flexible.
+    """A serial chain of revolute joints (planar or spatial), any of whose links may be flexible.
 
     Build one with :meth:`from_urdf` or :func:`load_paper_arm`. Attributes:
 
@@ -431,8 +432,8 @@ class FlexibleArm:
         """B(q), (n, n), symmetric positive definite, kg and kg m^2.
 
         B = S^T CRBA(S q) S + sum_f [J_f^T G_f J_f, J_f^T C_f; C_f^T J_f, Mphi_f] (the last on
-        link f's modal rows and columns), J_f the (3, n) planar LOCAL Jacobian of link f's frame
-        and G_f, C_f from :meth:`EulerBernoulliBeam.frame_inertia`.
+        link f's modal rows and columns), J_f the (6, n) LOCAL Jacobian of link f's clamp frame
+        and G_f, C_f its line mass's (:class:`~pinflex.model.line_mass.LineMass`).
         """
         q = self._vector(q, self.nq, "q")
         return self._mass_matrix_batch(self._buffers(data), q[None])[0]
@@ -793,8 +794,8 @@ class FlexibleArm:
 
     def _rnea_batch(self, data: ArmData, qp: np.ndarray, vp: np.ndarray, ap: np.ndarray,
                     wrenches: list[np.ndarray]) -> np.ndarray:
-        """Pinocchio's RNEA of the extended model (m, nv_p) with each link's planar wrench
-        (m, 3) pushing back on its joint."""
+        """Pinocchio's RNEA of the extended model (m, nv_p) with each link's wrench
+        (m, 6) pushing back on its joint."""
         model, d = self.model, data.pin
         forces = self._external_forces(data, wrenches)
         tau = np.empty((len(qp), model.nv))
@@ -809,7 +810,7 @@ class FlexibleArm:
                                 ) -> tuple[np.ndarray, np.ndarray, list[_FrameMotion]]:
         """d tau / d q_p and d tau / d v_p (m, nv_p, nv_p) of the RNEA (:meth:`_rnea_batch`) at
         fixed wrenches, and each flexible link's LOCAL frame derivatives (d v / d q_p, d a / d
-        q_p, d a / d v_p, the Jacobian, and the rotation if gravity lies in the plane), from one
+        q_p, d a / d v_p, the Jacobian, and the rotation where gravity turns in the links), from one
         Pinocchio pass per state (the RNEA's d tau / d a_p is B's rigid part, left out)."""
         model, d = self.model, data.pin
         m, nv, local = len(qp), model.nv, pin.LOCAL
