@@ -40,14 +40,12 @@ from .visualisation import (
     _COLOURS,
     _VIEW_ANGLE,
     _drawn,
-    _frame_keys,
     _meshcat,
     _Motion,
     _Options,
     _path_element,
     _quaternions,
     _Scene,
-    _states_at,
     _Track,
     _translated,
 )
@@ -99,18 +97,8 @@ class SpatialScene(_Scene):
     and the tracks of the moving ones, every pose computed here at the keyframe times."""
 
     def __init__(self, motion: _Motion, options: _Options, desired_path: np.ndarray | None):
-        self.motion, self.options = motion, options
-        self.g = _meshcat().geometry
+        self._start(motion, options)
         arm = motion.arm
-        t0, t1 = float(motion.t[0]), float(motion.t[-1])
-        self.duration = t1 - t0
-        self.keys = _frame_keys(self.duration, options.fps)
-        self.times = np.minimum(t0 + self.keys / options.fps, t1)
-        self.q = _states_at(motion, self.times)
-        self.name = _path_element(arm.model.name or "arm")
-        self.root = f"/meshcat/{self.name}"
-        self.objects: list[tuple[str, object]] = []
-        self.tracks: list[_Track] = []
         self.segment_paths: list[str] = []
         self.mesh_paths: dict[str, str] = {}          # drawn path -> mesh file (or primitive)
         self.hidden: list[str] = []                   # geometries left out: the flexible links'

@@ -119,14 +119,7 @@ def export_html(motion: object, path: str | os.PathLike, *, magnification: float
     cannot write. The file holds meshcat's viewer (from the installed ``meshcat`` package) and
     the scene; it fetches nothing when opened.
     """
-    magnification = _positive(magnification, "magnification")
-    if magnification > MAX_MAGNIFICATION:
-        raise InputError(f"magnification must be at most {MAX_MAGNIFICATION:g} (a micrometre "
-                         f"drawn as a metre), got {magnification:g}")
-    if not isinstance(light, bool):
-        raise InputError(f"light must be True or False, got {light!r}")
-    options = _Options(magnification=magnification, fps=_positive(fps, "fps"),
-                       segments=_segment_count(segments), light=light)
+    options = _options(magnification, fps, segments, light)
     read = _read_motion(motion)
     line = (None if desired_path is None
             else _desired_path(desired_path, read.arm.task_dimension))
@@ -140,6 +133,18 @@ def export_html(motion: object, path: str | os.PathLike, *, magnification: float
     page = _page(scene)
     _write(target, page)
     return target
+
+
+def _options(magnification: object, fps: object, segments: object, light: object) -> _Options:
+    """export_html's drawing options, checked."""
+    magnification = _positive(magnification, "magnification")
+    if magnification > MAX_MAGNIFICATION:
+        raise InputError(f"magnification must be at most {MAX_MAGNIFICATION:g} (a micrometre "
+                         f"drawn as a metre), got {magnification:g}")
+    if not isinstance(light, bool):
+        raise InputError(f"light must be True or False, got {light!r}")
+    return _Options(magnification=magnification, fps=_positive(fps, "fps"),
+                    segments=_segment_count(segments), light=light)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -417,18 +422,8 @@ class _Scene:
     """
 
     def __init__(self, motion: _Motion, options: _Options, desired_path: np.ndarray | None):
-        self.motion, self.options = motion, options
-        self.g = _meshcat().geometry
+        self._start(motion, options)
         arm = motion.arm
-        t0, t1 = float(motion.t[0]), float(motion.t[-1])
-        self.duration = t1 - t0
-        self.keys = _frame_keys(self.duration, options.fps)
-        self.times = np.minimum(t0 + self.keys / options.fps, t1)
-        self.q = _states_at(motion, self.times)                          # (m, n) at the frames
-        self.name = _path_element(arm.model.name or "arm")
-        self.root = f"/meshcat/{self.name}"
-        self.objects: list[tuple[str, object]] = []
-        self.tracks: list[_Track] = []
         self.joints, self.link_frames = _placements(
             arm, _drawn(arm, self.q, options.magnification))
         self.link_lengths = _link_lengths(arm)
@@ -663,6 +658,21 @@ class _Scene:
         distance = self.half_size / math.tan(_VIEW_ANGLE)
         x, y, z = self.centre.tolist()
         return {"target": [x, z, -y], "position": [x, z + distance, -y + 1e-3 * distance]}
+
+    def _start(self, motion: _Motion, options: _Options) -> None:
+        """What every scene begins with: the keyframe times, the states there (m, n), the
+        page's root path and no objects or tracks yet."""
+        self.motion, self.options = motion, options
+        self.g = _meshcat().geometry
+        t0, t1 = float(motion.t[0]), float(motion.t[-1])
+        self.duration = t1 - t0
+        self.keys = _frame_keys(self.duration, options.fps)
+        self.times = np.minimum(t0 + self.keys / options.fps, t1)
+        self.q = _states_at(motion, self.times)                          # (m, n) at the frames
+        self.name = _path_element(motion.arm.model.name or "arm")
+        self.root = f"/meshcat/{self.name}"
+        self.objects: list[tuple[str, object]] = []
+        self.tracks: list[_Track] = []
 
     def manifest(self) -> dict:
         """A plain summary of the scene, written into the page for readers and tests."""
