@@ -124,7 +124,8 @@ def held_drift(arm: pinflex.FlexibleArm, x: np.ndarray, tau: np.ndarray) -> tupl
 def test_the_jerk_optimum_starts_and_ends_at_the_holding_torque(vertical, tmp_path):
     """Under gravity, with u = dddtheta's rate as the control, tau(0) and tau(T) are the holding
     torques: holding the motion's own end torques keeps the arm still for 2 s on either side
-    (issue 14's check); H is constant; the direct method agrees; a saved solution reloads."""
+    (issue 14's check); H is constant; the two methods agree on an optimum; a saved solution
+    reloads."""
     problem = PointToPoint(vertical, START, GOAL, 2.0).with_jerk(1e-2)
     solution = pinflex.solve(problem)
     assert solution.converged and solution.method == "pontryagin", solution.summary()
@@ -136,11 +137,16 @@ def test_the_jerk_optimum_starts_and_ends_at_the_holding_torque(vertical, tmp_pa
         drift, change = held_drift(vertical, solution.x[k], solution.tau[k])
         assert drift < 1e-8 and change < 1e-8
     assert np.max(np.abs(solution.end_torque_jumps)) < 1e-9
-    # the end layers want a fine mesh: on 100 intervals IPOPT finds J = 95.34 (its own local
-    # optimum of the coarse transcription), on 200 96.4283, on 400 96.4278 against 96.4277
+    # The problem has two local optima: the default solve finds J = 96.4277, and IPOPT on 400
+    # intervals started from it (its barrier moves the iterate at first) may stay there or
+    # leave for the other, J = 95.3100 (casadi 3.8.2's does; its seed on 100 intervals reaches
+    # 95.34). Whichever IPOPT settles on, Pontryagin's principle started from it must find
+    # the same optimum: the methods agree on an optimum, not on which one a start leads to.
     direct = pinflex.solve_direct(problem, 400, guess=solution)
     assert direct.converged
-    assert direct.cost == pytest.approx(solution.cost, rel=1e-5)
+    again = pinflex.solve(problem, guess=direct)
+    assert again.converged and again.hamiltonian_variation < 1e-8, again.summary()
+    assert direct.cost == pytest.approx(again.cost, rel=1e-5)
     assert solution.cost_terms["jerk"] > 0.0
     loaded = pinflex.load_solution(solution.save(tmp_path / "jerk"))
     assert loaded.cost == pytest.approx(solution.cost, rel=1e-12)
